@@ -1,0 +1,27 @@
+# The folder layout is the architecture: one folder per concern.
+#   akfilc_core        the mathematics (plant, reference, lifted, estimation, learning);
+#                      no I/O beyond the reference CSV, no threads
+#   akfilc_experiment  scenarios from YAML, the offline experiment runner, CSV output
+#   akfilc_can         CAN frames and buses, the CANopen drive protocol (knows no maths)
+add_library(akfilc_core
+  plant/transfer_function.cpp
+  plant/plant.cpp
+  reference/reference.cpp
+  lifted/arx_model.cpp
+  estimation/predictor.cpp
+  learning/riccati_solver.cpp
+  learning/dense_solver.cpp
+  learning/ilc_law.cpp
+  learning/pid.cpp
+  learning/diagnostics.cpp
+)
+add_library(akfilc::core ALIAS akfilc_core)
+target_include_directories(akfilc_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(akfilc_core PUBLIC Eigen3::Eigen PRIVATE akfilc_warnings)
+
+add_subdirectory(experiment)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/can/CMakeLists.txt)
+  add_subdirectory(can)
+endif()
+add_subdirectory(apps)

@@ -1,0 +1,8 @@
+include(GoogleTest)
+add_subdirectory(unit)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/can/CMakeLists.txt)
+  add_subdirectory(can)
+endif()
+if(AKFILC_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
