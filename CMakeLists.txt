@@ -16,7 +16,9 @@ option(AKFILC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 
 # Warnings for the project's own targets only (not for Eigen or generated code).
 add_library(akfilc_warnings INTERFACE)
+# GCC 12 reports a false -Wrestrict inside std::string assignment at -O2 (GCC bug 105329).
 target_compile_options(akfilc_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                       $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
                        $<$<BOOL:${AKFILC_WERROR}>:-Werror>)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

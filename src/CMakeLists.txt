@@ -8,18 +8,22 @@ add_library(akfilc_core
   plant/plant.cpp
   reference/reference.cpp
   lifted/arx_model.cpp
+  estimation/parameter_filter.cpp
+  estimation/state_filter.cpp
   estimation/predictor.cpp
+  estimation/axis_estimator.cpp
   learning/riccati_solver.cpp
   learning/dense_solver.cpp
   learning/ilc_law.cpp
-  learning/pid.cpp
   learning/diagnostics.cpp
+  learning/axis_learner.cpp
 )
 add_library(akfilc::core ALIAS akfilc_core)
 target_include_directories(akfilc_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(akfilc_core PUBLIC Eigen3::Eigen PRIVATE akfilc_warnings)
 
+add_subdirectory(config)
 add_subdirectory(experiment)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/can/CMakeLists.txt)
   add_subdirectory(can)

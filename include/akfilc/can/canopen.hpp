@@ -1,0 +1,205 @@
+#pragma once
+// The drive protocol: the subset of CANopen (CiA 301 communication, CiA 402 drive profile) that
+// the controller and the axis drives speak, as pure encode/decode of Frames. Knows no sockets.
+//
+// Frame mapping (standard 11-bit identifiers, predefined connection set of CiA 301, all
+// multi-byte values little-endian):
+//
+//   message     COB-ID        dlc  data
+//   NMT         0x000         2    command (0x01 start, 0x02 stop, 0x80 pre-operational,
+//                                  0x81 reset node, 0x82 reset communication), node (0: all)
+//   SYNC        0x080         0    -
+//   EMCY        0x080 + node  8    error code u16 (0x1003), error register u8 (0x1001),
+//                                  5 manufacturer-specific bytes
+//   TPDO1       0x180 + node  6    statusword u16 (0x6041), position actual value i32 (0x6064),
+//                                  encoder counts; drive -> controller, once per SYNC
+//   RPDO1       0x200 + node  6    controlword u16 (0x6040), drive command i32 (0x2000, below);
+//                                  controller -> drive, applied at the next SYNC
+//   heartbeat   0x700 + node  1    NMT state (0x00 boot-up, 0x04 stopped, 0x05 operational,
+//                                  0x7F pre-operational)
+//
+// The target object of RPDO1 is the manufacturer-specific object 0x2000:00 "drive command"
+// (INTEGER32, counts of the axis' input scale), used with modes of operation 0x6060 = -1
+// (manufacturer-specific: the drive applies the command as its plant input). Why not a profile
+// object: the ILC's input is the plant's raw input signal, not a setpoint for a loop inside the
+// drive; 0x60FF target velocity would tell anyone reading a candump with a CiA 402 decoder that
+// the drive closes a velocity loop, which it does not, and 0x6071 target torque is INTEGER16 in
+// per mille of rated torque, too narrow for a command in counts.
+
+#include <array>
+#include <compare>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string_view>
+#include <variant>
+
+#include <akfilc/can/frame.hpp>
+
+namespace akfilc::can::canopen {
+
+inline constexpr std::uint16_t kControlwordObject = 0x6040;
+inline constexpr std::uint16_t kStatuswordObject = 0x6041;
+inline constexpr std::uint16_t kPositionActualValueObject = 0x6064;
+inline constexpr std::uint16_t kDriveCommandObject = 0x2000;  // RPDO1's target, see above
+inline constexpr std::int8_t kModeDriveCommand = -1;          // 0x6060 value for that mode
+
+inline constexpr std::uint32_t kNmtId = 0x000;
+inline constexpr std::uint32_t kSyncId = 0x080;
+inline constexpr std::uint32_t kEmcyBase = 0x080;
+inline constexpr std::uint32_t kTpdo1Base = 0x180;
+inline constexpr std::uint32_t kRpdo1Base = 0x200;
+inline constexpr std::uint32_t kHeartbeatBase = 0x700;
+inline constexpr std::uint8_t kPdo1Dlc = 6;
+
+// A CANopen node id, 1..127 by construction.
+class NodeId {
+ public:
+  static constexpr std::uint8_t kMin = 1;
+  static constexpr std::uint8_t kMax = 127;
+
+  [[nodiscard]] static constexpr bool is_valid(unsigned value) noexcept {
+    return value >= kMin && value <= kMax;
+  }
+  // For values from outside (configuration, frames): empty when out of range.
+  [[nodiscard]] static constexpr std::optional<NodeId> from(unsigned value) noexcept {
+    if (!is_valid(value)) return std::nullopt;
+    return NodeId(static_cast<std::uint8_t>(value), Checked{});
+  }
+  // For values known to be valid; throws std::out_of_range otherwise (a compile error when
+  // constant-evaluated, so NodeId(0) in a constexpr context does not build).
+  constexpr explicit NodeId(unsigned value) : value_(check(value)) {}
+
+  [[nodiscard]] constexpr std::uint8_t value() const noexcept { return value_; }
+  friend constexpr auto operator<=>(NodeId, NodeId) noexcept = default;
+
+ private:
+  struct Checked {};
+  constexpr NodeId(std::uint8_t value, Checked) noexcept : value_(value) {}
+  static constexpr std::uint8_t check(unsigned value);
+  std::uint8_t value_;
+};
+
+enum class NmtCommand : std::uint8_t {
+  start = 0x01,
+  stop = 0x02,
+  enter_pre_operational = 0x80,
+  reset_node = 0x81,
+  reset_communication = 0x82,
+};
+
+// The NMT state a heartbeat reports.
+enum class NmtState : std::uint8_t {
+  boot_up = 0x00,
+  stopped = 0x04,
+  operational = 0x05,
+  pre_operational = 0x7F,
+};
+
+struct Nmt {
+  NmtCommand command = NmtCommand::start;
+  std::optional<NodeId> node;  // empty: every node (node 0 on the wire)
+  friend bool operator==(const Nmt&, const Nmt&) = default;
+};
+struct Sync {
+  friend bool operator==(const Sync&, const Sync&) = default;
+};
+struct Heartbeat {
+  NodeId node{1};
+  NmtState state = NmtState::boot_up;
+  friend bool operator==(const Heartbeat&, const Heartbeat&) = default;
+};
+struct Emcy {
+  NodeId node{1};
+  std::uint16_t error_code = 0;     // 0x0000: error reset / no error
+  std::uint8_t error_register = 0;  // 0x1001
+  std::array<std::uint8_t, 5> manufacturer{};
+  friend bool operator==(const Emcy&, const Emcy&) = default;
+};
+struct Rpdo1 {
+  NodeId node{1};
+  std::uint16_t controlword = 0;
+  std::int32_t command = 0;  // 0x2000 drive command, counts
+  friend bool operator==(const Rpdo1&, const Rpdo1&) = default;
+};
+struct Tpdo1 {
+  NodeId node{1};
+  std::uint16_t statusword = 0;
+  std::int32_t position = 0;  // 0x6064 position actual value, encoder counts
+  friend bool operator==(const Tpdo1&, const Tpdo1&) = default;
+};
+
+using Message = std::variant<Nmt, Sync, Heartbeat, Emcy, Rpdo1, Tpdo1>;
+
+Frame encode(const Nmt& m) noexcept;
+Frame encode(const Sync& m) noexcept;
+Frame encode(const Heartbeat& m) noexcept;
+Frame encode(const Emcy& m) noexcept;
+Frame encode(const Rpdo1& m) noexcept;
+Frame encode(const Tpdo1& m) noexcept;
+Frame encode(const Message& m) noexcept;
+
+// Why a frame is not a message of this protocol.
+enum class Reject : std::uint8_t {
+  unknown_id,           // a COB-ID outside the mapping above (other PDOs, SDO, TIME, ...)
+  invalid_node_id,      // 0x180/0x200/0x700 (node 0), or an NMT addressed to a node > 127
+  wrong_dlc,            // NMT, SYNC, heartbeat, EMCY of the wrong length; a PDO longer than 6
+  truncated_pdo,        // a PDO shorter than its 6 mapped bytes
+  unknown_nmt_command,  // NMT command byte not one of the five
+  unknown_nmt_state,    // heartbeat state byte not one of the four
+  extended_frame,       // CANopen uses 11-bit identifiers only
+  remote_frame,         // RTR: not used by this subset
+  error_frame,          // a controller report, not a message
+};
+inline constexpr std::size_t kRejectCount = 9;
+std::string_view to_string(Reject reason) noexcept;
+
+// A decoded message, or the reason there is none.
+class DecodeResult {
+ public:
+  DecodeResult(Message m) noexcept : value_(m) {}  // NOLINT(google-explicit-constructor)
+  DecodeResult(Reject r) noexcept : value_(r) {}   // NOLINT(google-explicit-constructor)
+
+  [[nodiscard]] bool ok() const noexcept { return value_.index() == 0; }
+  explicit operator bool() const noexcept { return ok(); }
+  // Precondition: ok().
+  [[nodiscard]] const Message& message() const noexcept { return *std::get_if<Message>(&value_); }
+  // Precondition: !ok().
+  [[nodiscard]] Reject reason() const noexcept { return *std::get_if<Reject>(&value_); }
+  // The message if it is a T, else nullptr: `if (auto* t = r.get<Tpdo1>()) ...`.
+  template <typename T>
+  [[nodiscard]] const T* get() const noexcept {
+    const auto* m = std::get_if<Message>(&value_);
+    return m ? std::get_if<T>(m) : nullptr;
+  }
+
+ private:
+  std::variant<Message, Reject> value_;
+};
+
+// Stateless decoding. Never reads past dlc, so any frame is safe to pass.
+DecodeResult decode(const Frame& frame) noexcept;
+
+// Decoding that counts what it rejected, per reason, for a node's diagnostics. Not
+// thread-safe: one per receiving thread.
+class Decoder {
+ public:
+  DecodeResult decode(const Frame& frame) noexcept;
+  [[nodiscard]] std::uint64_t accepted() const noexcept { return accepted_; }
+  [[nodiscard]] std::uint64_t rejected(Reject reason) const noexcept {
+    return rejected_[static_cast<std::size_t>(reason)];
+  }
+  [[nodiscard]] std::uint64_t rejected_total() const noexcept;
+
+ private:
+  std::uint64_t accepted_ = 0;
+  std::array<std::uint64_t, kRejectCount> rejected_{};
+};
+
+constexpr std::uint8_t NodeId::check(unsigned value) {
+  if (!is_valid(value)) throw std::out_of_range("CANopen node id must be 1..127");
+  return static_cast<std::uint8_t>(value);
+}
+
+}  // namespace akfilc::can::canopen

@@ -1,0 +1,66 @@
+#pragma once
+// The offline experiment (spec section 8): each method runs the scenario's trials on the plant
+// simulator, with the same noise in the same trial for every method.
+//
+//   pid        the PI(D) baseline, the same every trial (no learning)
+//   norm-ilc   norm-optimal ILC with the fixed nominal model
+//   akf-hold   AKF-ILC, predictor hold (the paper's method)
+//   akf-trend  AKF-ILC, predictor trend
+//   akf-auto   AKF-ILC, predictor auto (the product default)
+//   oracle     the same law handed the plant's true models of trials i and i+1 (a yardstick)
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include <akfilc/experiment/scenario.hpp>
+
+namespace akfilc {
+
+enum class Method { pid, norm_ilc, akf_hold, akf_trend, akf_auto, oracle };
+Method parse_method(const std::string& name);  ///< throws std::invalid_argument
+std::string to_string(Method m);
+std::vector<Method> default_methods();  ///< the five of the paper's comparison
+
+struct AxisTrialRecord {
+  int trial = 0;
+  int axis = 0;
+  double mae = 0.0;       ///< mean |r - y| on the measured output, k = 1..N
+  double mae_true = 0.0;  ///< mean |r - x| on the true position
+  double rms = 0.0;
+  double max_abs = 0.0;
+  double contraction = 0.0;  ///< of the update after this trial (NaN: no learning)
+  bool monotonic = true;
+  std::string predictor;
+  double a_hat = 0.0;  ///< first coefficients of the model the next input was planned with
+  double b_hat = 0.0;
+  double o_hat = 0.0;
+  double a_true = 0.0;  ///< the plant of this trial
+  double b_true = 0.0;
+  double o_true = 0.0;
+};
+
+/// One axis over the final trial, k = 0..N (u has N entries, k = 0..N-1).
+struct AxisTrace {
+  Eigen::VectorXd r, y, y_true, y_filtered, u;
+};
+
+struct MethodRun {
+  Method method = Method::pid;
+  std::vector<std::vector<AxisTrialRecord>> trials;  ///< [trial][axis]
+  std::vector<AxisTrace> final_trace;                ///< [axis]
+  bool diverged = false;
+  int diverged_trial = -1;
+  std::string diverged_reason;
+
+  /// Mean MAE over trials [from, end) of one axis (NaN when none ran there).
+  double steady_mae(int axis, int from) const;
+};
+
+using Progress = std::function<void(const MethodRun&, int trial)>;
+
+MethodRun run_method(const Scenario& scenario, Method method, const Progress& progress = {});
+
+}  // namespace akfilc

@@ -1,0 +1,73 @@
+#pragma once
+// Everything that runs between trials for one axis: predict the next trial's model (spec 5c),
+// apply the learning law (spec 6), and report the diagnostics (spec 7). This is what the
+// learning thread calls after each trial; the offline experiment calls the same object.
+
+#include <optional>
+#include <string>
+
+#include <Eigen/Core>
+
+#include <akfilc/estimation/predictor.hpp>
+#include <akfilc/learning/diagnostics.hpp>
+#include <akfilc/learning/ilc_law.hpp>
+
+namespace akfilc {
+
+struct LearnerConfig {
+  Weights weights;
+  SolverKind solver = SolverKind::riccati;
+  /// false: norm-optimal ILC with the fixed nominal model (the baseline).
+  bool adaptive = true;
+  PredictorKind predictor = PredictorKind::automatic;
+  PredictorConfig predictor_config;
+  DivergenceConfig divergence;
+  int contraction_iterations = 40;
+};
+
+struct LearnOutcome {
+  ErrorStats error;          ///< of the trial just learned from
+  bool monotonic = true;     ///< ||e_i|| < ||e_{i-1}||
+  bool diverged = false;     ///< the divergence guard fired (learning stops)
+  std::string divergence_reason;
+  double contraction = 1.0;  ///< ||I - G^_{i+1} L_e||_2
+  double solve_seconds = 0.0;
+  ArxModel current;  ///< G^_i: the model of the trial just run
+  ArxModel next;     ///< G^_{i+1}: the model the next input was planned with
+  std::string predictor;
+};
+
+class AxisLearner {
+ public:
+  AxisLearner(const ArxModel& nominal, double x0, int samples, const LearnerConfig& config);
+
+  /// After trial i: e_i = r - y_i and, for the adaptive learner, the parameter filter's
+  /// end-of-trial estimate (nullopt when the trial did not excite the filter enough to count).
+  /// Computes u_{i+1} unless the guard has fired.
+  LearnOutcome learn(const Eigen::VectorXd& e_i, const std::optional<TrialEstimate>& estimate);
+  /// The same law with models given from outside (the oracle of the experiment).
+  LearnOutcome learn_with_models(const Eigen::VectorXd& e_i, const ArxModel& current,
+                                 const ArxModel& next);
+
+  /// The input of the next trial (zero before any learning: u_0 = 0).
+  const Eigen::VectorXd& input() const { return u_; }
+  /// The model the parameter filter should start the next trial from.
+  const ArxModel& prior() const { return prior_; }
+  const Predictor& predictor() const { return predictor_; }
+  bool diverged() const { return guard_.tripped(); }
+
+ private:
+  LearnOutcome apply(const Eigen::VectorXd& e_i, const ArxModel& current, const ArxModel& next,
+                     const std::string& predictor);
+
+  ArxModel nominal_;
+  double x0_;
+  LearnerConfig cfg_;
+  Predictor predictor_;
+  IlcLaw law_;
+  DivergenceGuard guard_;
+  Eigen::VectorXd u_;
+  ArxModel prior_;
+};
+
+}  // namespace akfilc

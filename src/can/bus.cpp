@@ -1,0 +1,73 @@
+#include <akfilc/can/bus.hpp>
+
+namespace akfilc::can {
+
+std::string_view to_string(BusState state) noexcept {
+  switch (state) {
+    case BusState::error_active:
+      return "error-active";
+    case BusState::error_warning:
+      return "error-warning";
+    case BusState::error_passive:
+      return "error-passive";
+    case BusState::bus_off:
+      return "bus-off";
+  }
+  return "unknown";
+}
+
+namespace detail {
+
+void StatusCounters::apply_error_frame(const Frame& frame) noexcept {
+  bump(error_frames_);
+  const std::uint32_t cls = frame.id;
+  constexpr std::uint32_t kBusErrorClasses =
+      error_class::kTxTimeout | error_class::kLostArbitration | error_class::kProtocol |
+      error_class::kTransceiver | error_class::kAck | error_class::kBusError;
+  if (cls & kBusErrorClasses) bump(bus_errors_);
+
+  if ((cls & error_class::kController) && frame.dlc >= 2) {
+    const std::uint8_t d = frame.data[1];
+    if (d & controller_error::kRxOverflow) bump(rx_overruns_);
+    if (d & controller_error::kTxOverflow) bump(tx_overruns_);
+    // The kernel reports the new state of each direction; the node's state is the worse one.
+    if (d & (controller_error::kRxPassive | controller_error::kTxPassive)) {
+      state_.store(BusState::error_passive, std::memory_order_relaxed);
+    } else if (d & (controller_error::kRxWarning | controller_error::kTxWarning)) {
+      state_.store(BusState::error_warning, std::memory_order_relaxed);
+    } else if (d & controller_error::kActive) {
+      state_.store(BusState::error_active, std::memory_order_relaxed);
+    }
+  }
+  if ((cls & error_class::kCounters) && frame.dlc >= 8) {
+    tx_error_counter_.store(frame.data[6], std::memory_order_relaxed);
+    rx_error_counter_.store(frame.data[7], std::memory_order_relaxed);
+  }
+  if (cls & error_class::kBusOff) {
+    state_.store(BusState::bus_off, std::memory_order_relaxed);
+    bump(bus_off_events_);
+  } else if (cls & error_class::kRestarted) {
+    state_.store(BusState::error_active, std::memory_order_relaxed);
+  }
+}
+
+BusStatus StatusCounters::snapshot() const noexcept {
+  constexpr auto r = std::memory_order_relaxed;
+  BusStatus s;
+  s.state = state_.load(r);
+  s.tx_error_counter = tx_error_counter_.load(r);
+  s.rx_error_counter = rx_error_counter_.load(r);
+  s.frames_sent = frames_sent_.load(r);
+  s.frames_received = frames_received_.load(r);
+  s.send_failures = send_failures_.load(r);
+  s.rx_dropped = rx_dropped_.load(r);
+  s.rx_overruns = rx_overruns_.load(r);
+  s.tx_overruns = tx_overruns_.load(r);
+  s.error_frames = error_frames_.load(r);
+  s.bus_off_events = bus_off_events_.load(r);
+  s.bus_errors = bus_errors_.load(r);
+  return s;
+}
+
+}  // namespace detail
+}  // namespace akfilc::can

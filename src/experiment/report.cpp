@@ -1,0 +1,114 @@
+#include <akfilc/experiment/report.hpp>
+
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+namespace akfilc {
+
+namespace {
+
+std::ofstream open_csv(const std::string& path, std::ios::openmode mode = std::ios::trunc) {
+  std::ofstream out(path, std::ios::out | mode);
+  if (!out) throw std::runtime_error(path + ": cannot write");
+  out << std::setprecision(10);
+  return out;
+}
+
+void check(std::ofstream& out, const std::string& path) {
+  out.flush();
+  if (!out) throw std::runtime_error(path + ": write failed");
+}
+
+}  // namespace
+
+void write_trials_csv(const std::string& path, const Scenario& s, const std::vector<MethodRun>& runs) {
+  auto out = open_csv(path);
+  out << "trial,method,axis,mae,mae_true,rms,max_abs,contraction,monotonic,predictor,"
+         "a_hat,b_hat,o_hat,a_true,b_true,o_true\n";
+  for (const auto& run : runs) {
+    for (const auto& trial : run.trials) {
+      for (const auto& r : trial) {
+        out << r.trial << ',' << to_string(run.method) << ','
+            << s.axes[static_cast<std::size_t>(r.axis)].plant.name << ',' << r.mae << ','
+            << r.mae_true << ',' << r.rms << ',' << r.max_abs << ',' << r.contraction << ','
+            << (r.monotonic ? 1 : 0) << ',' << r.predictor << ',' << r.a_hat << ',' << r.b_hat
+            << ',' << r.o_hat << ',' << r.a_true << ',' << r.b_true << ',' << r.o_true << '\n';
+      }
+    }
+  }
+  check(out, path);
+}
+
+void write_traces_csv(const std::string& path, const Scenario& s, const std::vector<MethodRun>& runs) {
+  auto out = open_csv(path);
+  out << "method,axis,k,r,y,y_true,y_filtered,u\n";
+  for (const auto& run : runs) {
+    for (std::size_t j = 0; j < run.final_trace.size(); ++j) {
+      const AxisTrace& t = run.final_trace[j];
+      for (Eigen::Index k = 0; k < t.r.size(); ++k) {
+        out << to_string(run.method) << ',' << s.axes[j].plant.name << ',' << k << ',' << t.r(k)
+            << ',' << t.y(k) << ',' << t.y_true(k) << ',' << t.y_filtered(k) << ',';
+        if (k < t.u.size()) out << t.u(k);
+        out << '\n';
+      }
+    }
+  }
+  check(out, path);
+}
+
+void write_summary_csv(const std::string& path, const Scenario& s, const std::vector<MethodRun>& runs) {
+  auto out = open_csv(path);
+  out << "method,axis,steady_mae,steady_from,trials_run,diverged\n";
+  for (const auto& run : runs) {
+    for (std::size_t j = 0; j < s.axes.size(); ++j) {
+      out << to_string(run.method) << ',' << s.axes[j].plant.name << ','
+          << run.steady_mae(static_cast<int>(j), s.steady_from()) << ',' << s.steady_from() << ','
+          << run.trials.size() << ',' << (run.diverged ? 1 : 0) << '\n';
+    }
+  }
+  check(out, path);
+}
+
+void append_sweep_csv(const std::string& path, const Scenario& s, double q,
+                      const std::vector<MethodRun>& runs, bool header) {
+  auto out = open_csv(path, header ? std::ios::trunc : std::ios::app);
+  if (header) out << "q,method,axis,trial,mae\n";
+  for (const auto& run : runs) {
+    for (const auto& trial : run.trials) {
+      for (const auto& r : trial) {
+        out << q << ',' << to_string(run.method) << ','
+            << s.axes[static_cast<std::size_t>(r.axis)].plant.name << ',' << r.trial << ',' << r.mae
+            << '\n';
+      }
+    }
+  }
+  check(out, path);
+}
+
+std::string summary_table(const Scenario& s, const std::vector<MethodRun>& runs) {
+  std::ostringstream t;
+  const int from = s.steady_from();
+  t << "steady-state MAE [m], mean of trials " << from << "-" << s.trials - 1 << " ("
+    << s.name << ", q = " << s.weights.q << ", rho = " << s.weights.rho << ")\n";
+  t << std::left << std::setw(12) << "method";
+  for (const auto& a : s.axes) t << std::right << std::setw(12) << a.plant.name;
+  t << "\n";
+  char buf[32];
+  for (const auto& run : runs) {
+    t << std::left << std::setw(12) << to_string(run.method);
+    for (std::size_t j = 0; j < s.axes.size(); ++j) {
+      std::snprintf(buf, sizeof buf, "%.2e", run.steady_mae(static_cast<int>(j), from));
+      t << std::right << std::setw(12) << buf;
+    }
+    if (run.diverged) {
+      t << "   DIVERGED at trial " << run.diverged_trial << " (" << run.diverged_reason << ")";
+    }
+    t << "\n";
+  }
+  return t.str();
+}
+
+}  // namespace akfilc

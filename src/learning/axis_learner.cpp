@@ -1,0 +1,55 @@
+#include <akfilc/learning/axis_learner.hpp>
+
+#include <chrono>
+
+namespace akfilc {
+
+AxisLearner::AxisLearner(const ArxModel& nominal, double x0, int samples, const LearnerConfig& config)
+    : nominal_(nominal),
+      x0_(x0),
+      cfg_(config),
+      predictor_(config.predictor, nominal, config.predictor_config),
+      law_(config.weights, config.solver),
+      guard_(config.divergence),
+      u_(Eigen::VectorXd::Zero(samples)),
+      prior_(nominal) {}
+
+LearnOutcome AxisLearner::learn(const Eigen::VectorXd& e_i, const std::optional<TrialEstimate>& estimate) {
+  if (!cfg_.adaptive) return apply(e_i, nominal_, nominal_, "nominal");
+  // G^_i is what the filter ended the trial with (the prior itself if it never updated).
+  const ArxModel current = estimate ? estimate->model : prior_;
+  if (estimate) predictor_.observe(*estimate);
+  ArxModel next = predictor_.predict();
+  LearnOutcome out = apply(e_i, current.is_stable() ? current : next, next, predictor_.describe());
+  prior_ = next;
+  return out;
+}
+
+LearnOutcome AxisLearner::learn_with_models(const Eigen::VectorXd& e_i, const ArxModel& current,
+                                            const ArxModel& next) {
+  return apply(e_i, current, next, "oracle");
+}
+
+LearnOutcome AxisLearner::apply(const Eigen::VectorXd& e_i, const ArxModel& current,
+                                const ArxModel& next, const std::string& predictor) {
+  LearnOutcome out;
+  out.error = error_stats(e_i);
+  out.current = current;
+  out.next = next;
+  out.predictor = predictor;
+  out.diverged = guard_.observe(out.error.norm);
+  out.monotonic = guard_.monotonic();
+  if (out.diverged) {
+    // Stop learning: the input stays the last one planned, and the caller must stop the run.
+    out.divergence_reason = guard_.reason();
+    return out;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  u_ = law_.update(current, next, x0_, u_, e_i);
+  out.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.contraction = contraction_factor(next, cfg_.weights, static_cast<int>(e_i.size()),
+                                       cfg_.contraction_iterations);
+  return out;
+}
+
+}  // namespace akfilc
