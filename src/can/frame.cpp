@@ -82,9 +82,9 @@ std::string to_string(const Frame& f) {
 
 std::ostream& operator<<(std::ostream& os, const Frame& f) {
   if (f.timestamp) {
-    const auto us = std::chrono::duration_cast<std::chrono::microseconds>(
-                        f.timestamp->time_since_epoch())
-                        .count();
+    const auto us =
+        std::chrono::duration_cast<std::chrono::microseconds>(f.timestamp->time_since_epoch())
+            .count();
     char buf[40];
     std::snprintf(buf, sizeof buf, "(%lld.%06lld) ", static_cast<long long>(us / 1000000),
                   static_cast<long long>(us % 1000000));
@@ -111,9 +111,8 @@ std::optional<Frame> parse_frame(std::string_view text) {
     const char* b = text.data();
     if (std::from_chars(b + 1, b + dot, sec).ptr != b + dot) return std::nullopt;
     const auto frac = text.substr(dot + 1, close - dot - 1);
-    if (frac.size() != 6 ||
-        std::from_chars(frac.data(), frac.data() + frac.size(), usec).ptr !=
-            frac.data() + frac.size()) {
+    if (frac.size() != 6 || std::from_chars(frac.data(), frac.data() + frac.size(), usec).ptr !=
+                                frac.data() + frac.size()) {
       return std::nullopt;
     }
     f.timestamp = FrameClock::time_point(std::chrono::duration_cast<FrameClock::duration>(

@@ -1,12 +1,11 @@
-#include <poll.h>
-#include <sys/eventfd.h>
-#include <unistd.h>
-
 #include <array>
 #include <bit>
 #include <cerrno>
+#include <poll.h>
 #include <stdexcept>
+#include <sys/eventfd.h>
 #include <thread>
+#include <unistd.h>
 
 #include <akfilc/can/in_memory_bus.hpp>
 
@@ -22,7 +21,9 @@ inline void cpu_relax() noexcept {
 #endif
 }
 
-std::error_code last_error() noexcept { return {errno, std::system_category()}; }
+std::error_code last_error() noexcept {
+  return {errno, std::system_category()};
+}
 
 }  // namespace
 
@@ -64,8 +65,8 @@ struct SegmentLock {
 }  // namespace detail
 
 InMemoryBus::InMemoryBus(std::size_t queue_capacity)
-    : segment_(std::make_shared<detail::Segment>(std::bit_ceil(std::max<std::size_t>(
-          queue_capacity, 1)))) {}
+    : segment_(std::make_shared<detail::Segment>(
+          std::bit_ceil(std::max<std::size_t>(queue_capacity, 1)))) {}
 
 InMemoryBus::~InMemoryBus() = default;
 
@@ -154,8 +155,7 @@ std::error_code InMemoryEndpoint::send(const Frame& frame) noexcept {
   return {};
 }
 
-std::error_code InMemoryEndpoint::receive(Frame& frame,
-                                          std::chrono::nanoseconds timeout) noexcept {
+std::error_code InMemoryEndpoint::receive(Frame& frame, std::chrono::nanoseconds timeout) noexcept {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   for (;;) {
     std::uint64_t unit = 0;

@@ -110,8 +110,9 @@ class DriveStateMachine {
   }
 
   void initialisation_complete() noexcept;  // transition 1
-  // Applies a received controlword; returns the command it carried (Command::none if ignored
-  // or invalid in this state).
+  // Applies a received controlword; returns the command it carried (decoded with bit 7's edge
+  // against the previous controlword). A command the current state has no transition for
+  // changes nothing: state() tells where the drive went.
   Command on_controlword(std::uint16_t controlword) noexcept;
   void fault_detected() noexcept;           // transition 13
   void fault_reaction_complete() noexcept;  // transition 14
