@@ -13,6 +13,7 @@ endif()
 option(AKFILC_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(AKFILC_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(AKFILC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(AKFILC_BUILD_CAN "Build the CAN layer" ON)
 
 # Warnings for the project's own targets only (not for Eigen or generated code).
 add_library(akfilc_warnings INTERFACE)

@@ -1,6 +1,6 @@
 include(GoogleTest)
 add_subdirectory(unit)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/can/CMakeLists.txt)
+if(AKFILC_BUILD_CAN AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/can/CMakeLists.txt)
   add_subdirectory(can)
 endif()
 if(AKFILC_BUILD_BENCHMARKS)

@@ -102,7 +102,8 @@ MethodRun run_method(const Scenario& s, Method method, const Progress& progress)
                                                    : PredictorKind::automatic;
       lc.predictor_config = s.predictor;
       lc.divergence = s.divergence;
-      r.learner = std::make_unique<AxisLearner>(a.nominal, a.plant.x0, N, lc);
+      const Eigen::VectorXd ref = s.reference.tracked(static_cast<int>(j));
+      r.learner = std::make_unique<AxisLearner>(a.nominal, a.plant.x0, ref, lc);
     }
     axes.push_back(std::move(r));
   }

@@ -81,9 +81,9 @@ void read_predictor(YamlMap& f, PredictorConfig& c) {
 
 void read_divergence(YamlMap& f, DivergenceConfig& c) {
   c.enabled = f.boolean("enabled", c.enabled);
-  c.jump = f.number("jump", c.jump, Range{1.0, 1e308, true, false});
-  c.growth = f.number("growth", c.growth, Range{1.0, 1e308, true, false});
-  c.consecutive = static_cast<int>(f.integer("consecutive", c.consecutive, 1, 1000));
+  c.worse_than_idle = f.number("worse_than_idle", c.worse_than_idle, Range{1.0, 1e308, true, false});
+  c.streak = f.number("streak", c.streak, Range{1.0, 1e308, true, false});
+  c.significance = f.number("significance", c.significance, Range{1.0, 1e308, true, false});
   f.finish();
 }
 

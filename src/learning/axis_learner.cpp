@@ -4,15 +4,18 @@
 
 namespace akfilc {
 
-AxisLearner::AxisLearner(const ArxModel& nominal, double x0, int samples, const LearnerConfig& config)
+AxisLearner::AxisLearner(const ArxModel& nominal, double x0, const Eigen::VectorXd& reference,
+                         const LearnerConfig& config)
     : nominal_(nominal),
       x0_(x0),
       cfg_(config),
       predictor_(config.predictor, nominal, config.predictor_config),
       law_(config.weights, config.solver),
       guard_(config.divergence),
-      u_(Eigen::VectorXd::Zero(samples)),
-      prior_(nominal) {}
+      u_(Eigen::VectorXd::Zero(reference.size())),
+      prior_(nominal) {
+  guard_.set_idle_error((reference - free_response(nominal, x0, static_cast<int>(reference.size()))).norm());
+}
 
 LearnOutcome AxisLearner::learn(const Eigen::VectorXd& e_i, const std::optional<TrialEstimate>& estimate) {
   if (!cfg_.adaptive) return apply(e_i, nominal_, nominal_, "nominal");

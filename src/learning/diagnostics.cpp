@@ -1,5 +1,7 @@
 #include <akfilc/learning/diagnostics.hpp>
 
+#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -7,17 +9,31 @@
 namespace akfilc {
 
 double smallest_singular_value(const ArxModel& model, int samples, int iterations) {
-  // Largest eigenvalue of (G^T G)^-1 = G^-1 G^-T by power iteration; its Rayleigh quotient
-  // converges quickly in value even when the top of the spectrum is clustered (Toeplitz G).
-  Eigen::VectorXd v = Eigen::VectorXd::Ones(samples).normalized();
-  double lambda = std::numeric_limits<double>::quiet_NaN();
-  for (int it = 0; it < iterations; ++it) {
-    const Eigen::VectorXd w = solve_lifted(model, solve_lifted_transpose(model, v));
-    const double n = w.norm();
-    if (!std::isfinite(n) || n == 0.0) return std::numeric_limits<double>::quiet_NaN();
-    lambda = v.dot(w);
-    v = w / n;
+  // Largest eigenvalue of A = (G^T G)^-1 = G^-1 G^-T, by Rayleigh-Ritz on the Krylov space of A
+  // (Lanczos with full re-orthogonalisation): each step is two O(N) triangular solves, and it
+  // converges far faster than plain power iteration on the clustered spectrum of a Toeplitz G.
+  const int k = std::max(1, std::min(iterations, samples));
+  Eigen::MatrixXd V(samples, k);
+  Eigen::MatrixXd W(samples, k);
+  V.col(0) = Eigen::VectorXd::Ones(samples).normalized();
+  int used = 0;
+  for (int j = 0; j < k; ++j) {
+    const Eigen::VectorXd w = solve_lifted(model, solve_lifted_transpose(model, V.col(j)));
+    if (!w.allFinite()) return std::numeric_limits<double>::quiet_NaN();
+    W.col(j) = w;
+    used = j + 1;
+    if (j + 1 == k) break;
+    Eigen::VectorXd next = w;
+    for (int pass = 0; pass < 2; ++pass) {
+      next -= V.leftCols(j + 1) * (V.leftCols(j + 1).transpose() * next);
+    }
+    const double n = next.norm();
+    if (!(n > 1e-12 * w.norm())) break;  // the Krylov space is exhausted: H is exact
+    V.col(j + 1) = next / n;
   }
+  Eigen::MatrixXd H = V.leftCols(used).transpose() * W.leftCols(used);
+  H = 0.5 * (H + H.transpose());
+  const double lambda = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(H).eigenvalues().maxCoeff();
   return lambda > 0.0 ? 1.0 / std::sqrt(lambda) : std::numeric_limits<double>::quiet_NaN();
 }
 
@@ -38,26 +54,31 @@ ErrorStats error_stats(const Eigen::VectorXd& e) {
 }
 
 bool DivergenceGuard::observe(double norm) {
+  if (!std::isfinite(norm)) {
+    monotonic_ = false;
+    if (cfg_.enabled && !tripped_) {
+      tripped_ = true;
+      reason_ = "tracking error is not finite";
+    }
+    return tripped_;
+  }
   if (previous_ >= 0.0) {
     monotonic_ = norm < previous_;
-    const double ratio = previous_ > 0.0 ? norm / previous_ : std::numeric_limits<double>::infinity();
-    growing_ = ratio > cfg_.growth ? growing_ + 1 : 0;
-    if (cfg_.enabled && !tripped_) {
-      std::ostringstream why;
-      if (ratio > cfg_.jump) {
-        why << "tracking error grew " << ratio << "x in one trial (limit " << cfg_.jump << "x)";
-        tripped_ = true;
-      } else if (growing_ >= cfg_.consecutive) {
-        why << "tracking error grew more than " << cfg_.growth << "x on " << growing_
-            << " trials in a row";
-        tripped_ = true;
-      }
-      if (tripped_) reason_ = why.str();
-    }
+    streak_ = norm > previous_ ? streak_ * (previous_ > 0.0 ? norm / previous_ : 1e300) : 1.0;
   }
-  if (!std::isfinite(norm) && cfg_.enabled && !tripped_) {
-    tripped_ = true;
-    reason_ = "tracking error is not finite";
+  minimum_ = minimum_ < 0.0 ? norm : std::min(minimum_, norm);
+  if (cfg_.enabled && !tripped_) {
+    std::ostringstream why;
+    if (idle_ > 0.0 && norm > cfg_.worse_than_idle * idle_) {
+      why << "tracking error " << norm / idle_ << "x that of a trial with no input (limit "
+          << cfg_.worse_than_idle << "x)";
+      tripped_ = true;
+    } else if (streak_ >= cfg_.streak && norm >= cfg_.significance * minimum_) {
+      why << "tracking error grew " << streak_ << "x over consecutive trials, to "
+          << norm / minimum_ << "x the best trial";
+      tripped_ = true;
+    }
+    if (tripped_) reason_ = why.str();
   }
   previous_ = norm;
   return tripped_;

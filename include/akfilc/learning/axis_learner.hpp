@@ -22,7 +22,7 @@ struct LearnerConfig {
   PredictorKind predictor = PredictorKind::automatic;
   PredictorConfig predictor_config;
   DivergenceConfig divergence;
-  int contraction_iterations = 40;
+  int contraction_iterations = 30;
 };
 
 struct LearnOutcome {
@@ -39,7 +39,9 @@ struct LearnOutcome {
 
 class AxisLearner {
  public:
-  AxisLearner(const ArxModel& nominal, double x0, int samples, const LearnerConfig& config);
+  /// reference: r(1..N) of the axis (it sets the divergence guard's idle error ||r - d0||).
+  AxisLearner(const ArxModel& nominal, double x0, const Eigen::VectorXd& reference,
+              const LearnerConfig& config);
 
   /// After trial i: e_i = r - y_i and, for the adaptive learner, the parameter filter's
   /// end-of-trial estimate (nullopt when the trial did not excite the filter enough to count).

@@ -5,13 +5,18 @@
 // the singular values of I - G L_e are rho / (rho + q sigma^2) over the singular values sigma of
 // G, so the factor is rho / (rho + q sigma_min(G)^2) < 1: always below one, whatever the real
 // plant does (the spec measured 0.89 X, 0.80 Y). It is reported, not relied on.
-// sigma_min comes from inverse power iteration on G^T G, each step two O(N) triangular solves.
+// sigma_min comes from a Krylov (Lanczos) iteration on (G^T G)^-1, each step two O(N) triangular
+// solves.
 //
 // Divergence guard: a genuinely diverging run (model gain of the wrong sign, or several times too
-// small) grows its error by a large factor every trial; noise and drift do not. The guard fires
-// when one trial's error norm is `jump` times the previous one, or when it grew by `growth` on
-// `consecutive` trials in a row. The spec's warning applies: a looser rule ("three growing
-// trials") fired on noise; this one is tested on the paper and repetitive scenarios.
+// small) multiplies its error every trial without bound; noise, drift and a predictor that
+// extrapolates noise make the error wander near the noise floor, by up to 5x between trials
+// (measured: akf-trend on `repetitive`), but never far above it. The spec's warning applies: a
+// rule on growth alone ("three growing trials") fired on noise. So the guard fires when
+//   (a) the error is worse than doing nothing: ||e_i|| > worse_than_idle ||r - d0||, with
+//       ||r - d0|| the error of a trial with u = 0 (the nominal free response); or
+//   (b) it grew by `streak` over consecutive growing trials and stands `significance` times
+//       above the smallest error seen so far (a divergence that starts from a converged run).
 
 #include <string>
 
@@ -24,11 +29,11 @@ namespace akfilc {
 
 /// Smallest singular value of the N x N lifted G of the model (NaN if the iteration breaks down,
 /// e.g. for a non-minimum-phase model whose inverse overflows).
-double smallest_singular_value(const ArxModel& model, int samples, int iterations = 40);
+double smallest_singular_value(const ArxModel& model, int samples, int iterations = 30);
 
 /// rho / (rho + q sigma_min^2); 1 when sigma_min cannot be computed.
 double contraction_factor(const ArxModel& model, const Weights& weights, int samples,
-                          int iterations = 40);
+                          int iterations = 30);
 
 struct ErrorStats {
   double mae = 0.0;      ///< mean |e|
@@ -40,14 +45,16 @@ ErrorStats error_stats(const Eigen::VectorXd& e);
 
 struct DivergenceConfig {
   bool enabled = true;
-  double jump = 4.0;    ///< fire when ||e_i|| > jump ||e_{i-1}||
-  double growth = 1.5;  ///< ... or when it grew by this factor
-  int consecutive = 2;  ///< ... on this many trials in a row
+  double worse_than_idle = 1.5;  ///< rule (a)
+  double streak = 8.0;           ///< rule (b): growth over consecutive growing trials ...
+  double significance = 20.0;    ///< ... and ||e_i|| / min_j ||e_j||
 };
 
 class DivergenceGuard {
  public:
   explicit DivergenceGuard(DivergenceConfig config = {}) : cfg_(config) {}
+  /// ||r - d0||, the error norm of a trial with u = 0 (rule (a)); 0 disables rule (a).
+  void set_idle_error(double norm) { idle_ = norm; }
   /// Feeds trial i's error norm; returns true when the run is diverging (and stays tripped).
   bool observe(double error_norm);
   bool tripped() const { return tripped_; }
@@ -57,8 +64,10 @@ class DivergenceGuard {
 
  private:
   DivergenceConfig cfg_;
+  double idle_ = 0.0;
   double previous_ = -1.0;
-  int growing_ = 0;
+  double minimum_ = -1.0;
+  double streak_ = 1.0;
   bool monotonic_ = true;
   bool tripped_ = false;
   std::string reason_;

@@ -1,0 +1,23 @@
+#pragma once
+// Counts heap allocations made by the calling thread while a scope is armed. The test binary that
+// links alloc_counter.cpp replaces the global operator new (and, outside sanitizer builds, malloc
+// itself, which Eigen calls directly), so nothing that allocates can slip past.
+
+#include <cstddef>
+
+namespace akfilc::test {
+
+class AllocationCounter {
+ public:
+  AllocationCounter();
+  ~AllocationCounter();
+  AllocationCounter(const AllocationCounter&) = delete;
+  AllocationCounter& operator=(const AllocationCounter&) = delete;
+  /// Allocations by this thread since construction.
+  std::size_t count() const;
+};
+
+/// True when malloc itself is intercepted (not under ASan/TSan, which own malloc).
+bool counts_malloc();
+
+}  // namespace akfilc::test

@@ -1,0 +1,133 @@
+// akf-ilc-sim as a user runs it: bad scenario files stop it with exit status 2, a message that
+// names the file, line and key, and nothing written; a good one writes the CSV files.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int status = -1;
+  std::string output;
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(AKFILC_SIM_PATH) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  Result r;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p) != nullptr) r.output += buf.data();
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+std::string paper_text() {
+  std::ifstream in(std::string(AKFILC_SOURCE_DIR) + "/config/scenarios/paper.yaml");
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::string replace(std::string s, const std::string& from, const std::string& to) {
+  const auto at = s.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) s.replace(at, from.size(), to);
+  return s;
+}
+
+struct BadCase {
+  const char* name;
+  std::string text;
+  const char* key;  // what the message must name
+  int line;         // the line it must name (0: any)
+};
+
+}  // namespace
+
+TEST(SimCli, BadScenarioFilesExitTwoNamingFileLineAndKey) {
+  const std::string good = paper_text();
+  const std::vector<BadCase> cases = {
+      {"unknown_key", replace(good, "seed: 1\n", "seed: 1\nsede: 2\n"), "sede", 6},
+      {"wrong_type", replace(good, "  q: 1000 ", "  q: lots "), "learning.q", 0},
+      {"alpha_range", good + "filter:\n  alpha: 1.5\n", "filter.alpha", 0},
+      {"unstable_plant", replace(good, "[1, -0.9324]", "[1, -1.02]"), "axes[0].plant.denominator", 0},
+      {"wear_to_zero", replace(good, "      wear: 0.01 ", "      wear: 0.05 "), "axes[0].variation.wear", 0},
+      {"bad_solver", replace(good, "solver: riccati", "solver: magic"), "learning.solver", 0},
+      {"nested_unknown", replace(good, "      drift: 5.0e-5 ", "      drfit: 5.0e-5 "), "axes[0].variation.drfit", 0},
+      {"negative_period", replace(good, "period: 0.01 ", "period: -0.01 "), "trial.period", 0},
+      {"zero_samples", replace(good, "samples: 200 ", "samples: 0 "), "trial.samples", 0},
+      {"bad_yaml", replace(good, "trials: 50", "trials: [50"), "", 0},
+      {"duplicate_axis", replace(good, "  - name: Y", "  - name: X"), "axes[1].name", 0},
+      {"bad_orders", replace(good, "model: {na: 1, nb: 1}", "model: {na: 7, nb: 1}"), "axes[0].model.na", 0},
+  };
+  for (const auto& c : cases) {
+    const fs::path dir = fs::path(::testing::TempDir()) / ("akf_cli_" + std::string(c.name));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const fs::path file = dir / "scenario.yaml";
+    std::ofstream(file) << c.text;
+    const fs::path out = dir / "out";
+    const Result r = run(file.string() + " --out " + out.string() + " --quiet");
+    EXPECT_EQ(r.status, 2) << c.name << ": " << r.output;
+    EXPECT_NE(r.output.find(file.string() + ":"), std::string::npos) << c.name << ": " << r.output;
+    if (c.line > 0) {
+      EXPECT_NE(r.output.find(file.string() + ":" + std::to_string(c.line) + ":"), std::string::npos)
+          << c.name << ": " << r.output;
+    } else {
+      EXPECT_TRUE(std::regex_search(r.output, std::regex(":[0-9]+: "))) << c.name << ": " << r.output;
+    }
+    EXPECT_NE(r.output.find(c.key), std::string::npos) << c.name << ": " << r.output;
+    EXPECT_FALSE(fs::exists(out)) << c.name << ": nothing may be written";
+  }
+}
+
+TEST(SimCli, BadReferenceCsvNamesItsLine) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "akf_cli_csv";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "ref.csv") << "x,y\n0,0.02\n0.1,oops\n";
+  std::ofstream(dir / "s.yaml") << replace(paper_text(), "reference: paper ", "reference: ref.csv ");
+  const Result r = run((dir / "s.yaml").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("ref.csv:3:"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+TEST(SimCli, BadCommandLine) {
+  const std::string scenario = std::string(AKFILC_SOURCE_DIR) + "/config/scenarios/paper.yaml";
+  EXPECT_EQ(run(scenario).status, 2);  // no --out
+  EXPECT_EQ(run(scenario + " --out /tmp/x --methods pid,nonsense").status, 2);
+  EXPECT_EQ(run(scenario + " --out /tmp/x --trials zero").status, 2);
+  EXPECT_EQ(run("/nonexistent.yaml --out /tmp/x").status, 2);
+}
+
+TEST(SimCli, WritesTheCsvFilesAndTheTable) {
+  const fs::path out = fs::path(::testing::TempDir()) / "akf_cli_good";
+  fs::remove_all(out);
+  const std::string scenario = std::string(AKFILC_SOURCE_DIR) + "/config/scenarios/paper.yaml";
+  const Result r = run(scenario + " --out " + out.string() + " --trials 5 --methods pid,akf-auto");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("akf-auto"), std::string::npos);
+  EXPECT_NE(r.output.find("trial   5/5"), std::string::npos) << "progress per trial";
+  std::ifstream trials(out / "trials.csv");
+  std::string header;
+  std::getline(trials, header);
+  EXPECT_EQ(header.rfind("trial,method,axis,mae,mae_true,rms,max_abs", 0), 0U) << header;
+  int rows = 0;
+  for (std::string line; std::getline(trials, line);) ++rows;
+  EXPECT_EQ(rows, 2 * 5 * 2);
+  std::ifstream traces(out / "traces.csv");
+  rows = 0;
+  for (std::string line; std::getline(traces, line);) ++rows;
+  EXPECT_EQ(rows, 1 + 2 * 2 * 201);
+  const Result sweep = run(scenario + " --out " + out.string() + " --trials 3 --sweep 10,1000 --quiet");
+  ASSERT_EQ(sweep.status, 0) << sweep.output;
+  EXPECT_TRUE(fs::exists(out / "sweep.csv"));
+}
