@@ -3,7 +3,8 @@
 //
 // Real-time contract: send() and receive() with a zero timeout never allocate, never block and
 // never wait for a lock held by another thread for longer than a bounded copy. receive() with a
-// timeout blocks in poll(2) only. status() may be called from any thread.
+// timeout blocks in ppoll(2) only. Threads: any thread may send; one thread at a time receives
+// from a given Bus object; status() may be called from any thread.
 
 #include <atomic>
 #include <chrono>
@@ -71,8 +72,9 @@ class Bus {
   // Errors: timed_out when no frame came in time, or the system error of the transport.
   virtual std::error_code receive(Frame& frame, std::chrono::nanoseconds timeout) noexcept = 0;
 
-  // Readable (POLLIN) whenever receive() would not wait: for a poll/epoll loop that serves
-  // several buses or timers.
+  // Readable (POLLIN) while a frame or an error report is waiting: for a poll/epoll loop that
+  // serves several buses or timers. (An error report that is not delivered is consumed by
+  // receive(), which then goes on waiting for a frame.)
   [[nodiscard]] virtual int fd() const noexcept = 0;
 
   [[nodiscard]] virtual BusStatus status() const noexcept = 0;
