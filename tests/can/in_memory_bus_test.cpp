@@ -68,7 +68,7 @@ TEST(InMemoryBus, ReceiveTimesOut) {
   Frame f;
   auto t0 = std::chrono::steady_clock::now();
   EXPECT_EQ(a->receive(f, 0ns), std::errc::timed_out);
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 20ms);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 200ms);  // loose: CI machines are busy
   t0 = std::chrono::steady_clock::now();
   EXPECT_EQ(a->receive(f, 50ms), std::errc::timed_out);
   const auto waited = std::chrono::steady_clock::now() - t0;

@@ -174,28 +174,47 @@ TEST_F(Vcan, FramesOfAPlainRawSocketParse) {
 
 TEST_F(Vcan, CandumpLogOfOurFramesParsesBack) {
   const auto log = std::filesystem::temp_directory_path() / "akfilc-candump-test.log";
-  // candump stops after 3 frames, or after 5 s without one.
-  std::string cmd = "candump -L -n 3 -T 5000 vcan0 > " + log.string() + " 2>&1 &";
-  ASSERT_EQ(std::system(cmd.c_str()), 0);
-  std::this_thread::sleep_for(500ms);  // let candump bind before we send
+  std::filesystem::remove(log);
+  // candump in the background (it ends by itself 10 s after the last frame, or when killed).
+  const std::string pid = run("candump -L -T 10000 vcan0 > " + log.string() + " 2>&1 & echo $!");
+  ASSERT_FALSE(pid.empty());
+  const auto read_log = [&log] {
+    std::vector<Frame> frames;
+    std::ifstream in(log);
+    for (std::string line; std::getline(in, line);) {
+      if (auto f = parse_frame(line)) frames.push_back(*f);
+    }
+    return frames;
+  };
   auto bus = open();
+  // candump takes a while to start (longer in a VM): probe until it logs, instead of sleeping.
+  const Frame probe = Frame::standard(0x7FF);
+  std::size_t probes = 0;
+  for (int i = 0; i < 200 && read_log().empty(); ++i) {
+    ASSERT_FALSE(bus.send(probe));
+    ++probes;
+    std::this_thread::sleep_for(50ms);
+  }
+  std::this_thread::sleep_for(100ms);
+  const std::size_t seen_probes = read_log().size();
+  ASSERT_GT(seen_probes, 0U) << "candump never logged a frame";
   const std::vector<Frame> sent = {
       co::encode(co::Sync{}), co::encode(co::Tpdo1{co::NodeId(1), 0x0237, -42}),
       co::encode(co::Heartbeat{co::NodeId(1), co::NmtState::operational})};
   for (const Frame& f : sent) ASSERT_FALSE(bus.send(f));
-  std::vector<Frame> parsed;
-  for (int i = 0; i < 100 && parsed.size() < sent.size(); ++i) {
+  std::vector<Frame> logged;
+  for (int i = 0; i < 200 && logged.size() < seen_probes + sent.size(); ++i) {
     std::this_thread::sleep_for(50ms);
-    parsed.clear();
-    std::ifstream in(log);
-    for (std::string line; std::getline(in, line);) {
-      if (auto f = parse_frame(line)) parsed.push_back(*f);
-    }
+    logged = read_log();
   }
-  ASSERT_EQ(parsed.size(), sent.size()) << "candump log:\n" << run("cat " + log.string());
+  run("kill " + pid);
+  ASSERT_EQ(logged.size(), seen_probes + sent.size()) << "candump log:\n"
+                                                      << run("cat " + log.string());
+  EXPECT_LE(seen_probes, probes);
+  for (std::size_t i = 0; i < seen_probes; ++i) EXPECT_EQ(logged[i], probe);
   for (std::size_t i = 0; i < sent.size(); ++i) {
-    EXPECT_EQ(parsed[i], sent[i]);
-    EXPECT_TRUE(parsed[i].timestamp.has_value());
+    EXPECT_EQ(logged[seen_probes + i], sent[i]);
+    EXPECT_TRUE(logged[seen_probes + i].timestamp.has_value());
   }
   std::filesystem::remove(log);
 }
