@@ -24,12 +24,18 @@ void StatusCounters::apply_error_frame(const Frame& frame) noexcept {
   constexpr std::uint32_t kBusErrorClasses =
       error_class::kTxTimeout | error_class::kLostArbitration | error_class::kProtocol |
       error_class::kTransceiver | error_class::kAck | error_class::kBusError;
-  if (cls & kBusErrorClasses) bump(bus_errors_);
+  if (cls & kBusErrorClasses) {
+    bump(bus_errors_);
+  }
 
   if ((cls & error_class::kController) && frame.dlc >= 2) {
     const std::uint8_t d = frame.data[1];
-    if (d & controller_error::kRxOverflow) bump(rx_overruns_);
-    if (d & controller_error::kTxOverflow) bump(tx_overruns_);
+    if (d & controller_error::kRxOverflow) {
+      bump(rx_overruns_);
+    }
+    if (d & controller_error::kTxOverflow) {
+      bump(tx_overruns_);
+    }
     // The kernel reports the new state of each direction; the node's state is the worse one.
     if (d & (controller_error::kRxPassive | controller_error::kTxPassive)) {
       state_.store(BusState::error_passive, std::memory_order_relaxed);

@@ -11,7 +11,9 @@ void put_u16(Frame& f, std::size_t at, std::uint16_t v) noexcept {
 
 void put_i32(Frame& f, std::size_t at, std::int32_t v) noexcept {
   const auto u = static_cast<std::uint32_t>(v);  // two's complement, as CANopen specifies
-  for (std::size_t i = 0; i < 4; ++i) f.data[at + i] = static_cast<std::uint8_t>(u >> (8 * i));
+  for (std::size_t i = 0; i < 4; ++i) {
+    f.data[at + i] = static_cast<std::uint8_t>(u >> (8 * i));
+  }
 }
 
 std::uint16_t get_u16(const Frame& f, std::size_t at) noexcept {
@@ -20,7 +22,9 @@ std::uint16_t get_u16(const Frame& f, std::size_t at) noexcept {
 
 std::int32_t get_i32(const Frame& f, std::size_t at) noexcept {
   std::uint32_t u = 0;
-  for (std::size_t i = 0; i < 4; ++i) u |= static_cast<std::uint32_t>(f.data[at + i]) << (8 * i);
+  for (std::size_t i = 0; i < 4; ++i) {
+    u |= static_cast<std::uint32_t>(f.data[at + i]) << (8 * i);
+  }
   return static_cast<std::int32_t>(u);
 }
 
@@ -57,8 +61,12 @@ bool known_nmt_state(std::uint8_t s) noexcept {
 // PDOs: shorter than the mapping is a truncated PDO (CiA 301 EMCY 0x8210), longer is refused too,
 // since this mapping fills the frame exactly and extra bytes mean a different mapping.
 std::optional<Reject> check_pdo_length(const Frame& f) noexcept {
-  if (f.dlc < kPdo1Dlc) return Reject::truncated_pdo;
-  if (f.dlc > kPdo1Dlc) return Reject::wrong_dlc;
+  if (f.dlc < kPdo1Dlc) {
+    return Reject::truncated_pdo;
+  }
+  if (f.dlc > kPdo1Dlc) {
+    return Reject::wrong_dlc;
+  }
   return std::nullopt;
 }
 
@@ -85,7 +93,9 @@ Frame encode(const Emcy& m) noexcept {
   Frame f = frame(kEmcyBase + m.node.value(), 8);
   put_u16(f, 0, m.error_code);
   f.data[2] = m.error_register;
-  for (std::size_t i = 0; i < m.manufacturer.size(); ++i) f.data[3 + i] = m.manufacturer[i];
+  for (std::size_t i = 0; i < m.manufacturer.size(); ++i) {
+    f.data[3 + i] = m.manufacturer[i];
+  }
   return f;
 }
 
@@ -104,28 +114,64 @@ Frame encode(const Tpdo1& m) noexcept {
 }
 
 Frame encode(const Message& m) noexcept {
-  return std::visit([](const auto& msg) { return encode(msg); }, m);
+  // get_if rather than std::visit, which may throw bad_variant_access: a Message is never
+  // valueless (its alternatives cannot throw), so the last line is never reached.
+  if (const auto* x = std::get_if<Nmt>(&m)) {
+    return encode(*x);
+  }
+  if (const auto* x = std::get_if<Sync>(&m)) {
+    return encode(*x);
+  }
+  if (const auto* x = std::get_if<Heartbeat>(&m)) {
+    return encode(*x);
+  }
+  if (const auto* x = std::get_if<Emcy>(&m)) {
+    return encode(*x);
+  }
+  if (const auto* x = std::get_if<Rpdo1>(&m)) {
+    return encode(*x);
+  }
+  if (const auto* x = std::get_if<Tpdo1>(&m)) {
+    return encode(*x);
+  }
+  return Frame{};
 }
 
 DecodeResult decode(const Frame& f) noexcept {
-  if (f.error) return Reject::error_frame;
-  if (f.extended) return Reject::extended_frame;
-  if (f.remote) return Reject::remote_frame;
-  if (f.dlc > Frame::kMaxDlc) return Reject::wrong_dlc;
+  if (f.error) {
+    return Reject::error_frame;
+  }
+  if (f.extended) {
+    return Reject::extended_frame;
+  }
+  if (f.remote) {
+    return Reject::remote_frame;
+  }
+  if (f.dlc > Frame::kMaxDlc) {
+    return Reject::wrong_dlc;
+  }
 
   const std::uint32_t id = f.id;
   if (id == kNmtId) {
-    if (f.dlc != 2) return Reject::wrong_dlc;
-    if (!known_nmt_command(f.data[0])) return Reject::unknown_nmt_command;
+    if (f.dlc != 2) {
+      return Reject::wrong_dlc;
+    }
+    if (!known_nmt_command(f.data[0])) {
+      return Reject::unknown_nmt_command;
+    }
     Nmt m{static_cast<NmtCommand>(f.data[0]), std::nullopt};
     if (f.data[1] != 0) {
       m.node = NodeId::from(f.data[1]);
-      if (!m.node) return Reject::invalid_node_id;
+      if (!m.node) {
+        return Reject::invalid_node_id;
+      }
     }
     return Message{m};
   }
   if (id == kSyncId) {
-    if (f.dlc != 0) return Reject::wrong_dlc;
+    if (f.dlc != 0) {
+      return Reject::wrong_dlc;
+    }
     return Message{Sync{}};
   }
 
@@ -137,26 +183,40 @@ DecodeResult decode(const Frame& f) noexcept {
     return Reject::unknown_id;
   }
   const auto nid = NodeId::from(node);
-  if (!nid) return Reject::invalid_node_id;
+  if (!nid) {
+    return Reject::invalid_node_id;
+  }
 
   switch (function) {
     case kEmcyBase: {
-      if (f.dlc != 8) return Reject::wrong_dlc;
+      if (f.dlc != 8) {
+        return Reject::wrong_dlc;
+      }
       Emcy m{*nid, get_u16(f, 0), f.data[2], {}};
-      for (std::size_t i = 0; i < m.manufacturer.size(); ++i) m.manufacturer[i] = f.data[3 + i];
+      for (std::size_t i = 0; i < m.manufacturer.size(); ++i) {
+        m.manufacturer[i] = f.data[3 + i];
+      }
       return Message{m};
     }
     case kTpdo1Base: {
-      if (auto r = check_pdo_length(f)) return *r;
+      if (auto r = check_pdo_length(f)) {
+        return *r;
+      }
       return Message{Tpdo1{*nid, get_u16(f, 0), get_i32(f, 2)}};
     }
     case kRpdo1Base: {
-      if (auto r = check_pdo_length(f)) return *r;
+      if (auto r = check_pdo_length(f)) {
+        return *r;
+      }
       return Message{Rpdo1{*nid, get_u16(f, 0), get_i32(f, 2)}};
     }
     default: {  // heartbeat
-      if (f.dlc != 1) return Reject::wrong_dlc;
-      if (!known_nmt_state(f.data[0])) return Reject::unknown_nmt_state;
+      if (f.dlc != 1) {
+        return Reject::wrong_dlc;
+      }
+      if (!known_nmt_state(f.data[0])) {
+        return Reject::unknown_nmt_state;
+      }
       return Message{Heartbeat{*nid, static_cast<NmtState>(f.data[0])}};
     }
   }
@@ -198,7 +258,9 @@ DecodeResult Decoder::decode(const Frame& frame) noexcept {
 
 std::uint64_t Decoder::rejected_total() const noexcept {
   std::uint64_t total = 0;
-  for (auto n : rejected_) total += n;
+  for (auto n : rejected_) {
+    total += n;
+  }
   return total;
 }
 

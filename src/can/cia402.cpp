@@ -49,11 +49,19 @@ Command decode_controlword(std::uint16_t c, std::uint16_t previous) noexcept {
   if (c & cw::kFaultReset) {
     return (previous & cw::kFaultReset) ? Command::none : Command::fault_reset;
   }
-  if (!(c & cw::kEnableVoltage)) return Command::disable_voltage;  // 0xxx xx0x
-  if (!(c & cw::kQuickStop)) return Command::quick_stop;           // 0xxx x01x
-  if (!(c & cw::kSwitchOn)) return Command::shutdown;              // 0xxx x110
-  if (!(c & cw::kEnableOperation)) return Command::switch_on;      // 0xxx 0111
-  return Command::enable_operation;                                // 0xxx 1111
+  if (!(c & cw::kEnableVoltage)) {
+    return Command::disable_voltage;  // 0xxx xx0x
+  }
+  if (!(c & cw::kQuickStop)) {
+    return Command::quick_stop;  // 0xxx x01x
+  }
+  if (!(c & cw::kSwitchOn)) {
+    return Command::shutdown;  // 0xxx x110
+  }
+  if (!(c & cw::kEnableOperation)) {
+    return Command::switch_on;  // 0xxx 0111
+  }
+  return Command::enable_operation;  // 0xxx 1111
 }
 
 std::optional<State> state_from_statusword(std::uint16_t s) noexcept {
@@ -119,25 +127,37 @@ std::uint16_t DriveStateMachine::statusword() const noexcept {
     default:
       break;
   }
-  if (warning_) s |= sw::kWarning;
-  if (target_reached_) s |= sw::kTargetReached;
+  if (warning_) {
+    s |= sw::kWarning;
+  }
+  if (target_reached_) {
+    s |= sw::kTargetReached;
+  }
   return s;
 }
 
 void DriveStateMachine::initialisation_complete() noexcept {
-  if (state_ == State::not_ready_to_switch_on) state_ = State::switch_on_disabled;
+  if (state_ == State::not_ready_to_switch_on) {
+    state_ = State::switch_on_disabled;
+  }
 }
 
 void DriveStateMachine::fault_detected() noexcept {
-  if (state_ != State::fault) state_ = State::fault_reaction_active;
+  if (state_ != State::fault) {
+    state_ = State::fault_reaction_active;
+  }
 }
 
 void DriveStateMachine::fault_reaction_complete() noexcept {
-  if (state_ == State::fault_reaction_active) state_ = State::fault;
+  if (state_ == State::fault_reaction_active) {
+    state_ = State::fault;
+  }
 }
 
 void DriveStateMachine::quick_stop_complete() noexcept {
-  if (state_ == State::quick_stop_active) state_ = State::switch_on_disabled;
+  if (state_ == State::quick_stop_active) {
+    state_ = State::switch_on_disabled;
+  }
 }
 
 Command DriveStateMachine::on_controlword(std::uint16_t controlword) noexcept {
@@ -148,33 +168,55 @@ Command DriveStateMachine::on_controlword(std::uint16_t controlword) noexcept {
     case State::fault_reaction_active:
       break;  // no command is obeyed until the automatic transitions 1 / 14
     case State::switch_on_disabled:
-      if (c == Command::shutdown) state_ = State::ready_to_switch_on;  // 2
+      if (c == Command::shutdown) {
+        state_ = State::ready_to_switch_on;  // 2
+      }
       break;
     case State::ready_to_switch_on:
-      if (c == Command::switch_on) state_ = State::switched_on;               // 3
-      if (c == Command::enable_operation) state_ = State::operation_enabled;  // 3 + 4
+      if (c == Command::switch_on) {
+        state_ = State::switched_on;  // 3
+      }
+      if (c == Command::enable_operation) {
+        state_ = State::operation_enabled;  // 3 + 4
+      }
       if (c == Command::quick_stop || c == Command::disable_voltage) {
         state_ = State::switch_on_disabled;  // 7
       }
       break;
     case State::switched_on:
-      if (c == Command::enable_operation) state_ = State::operation_enabled;  // 4
-      if (c == Command::shutdown) state_ = State::ready_to_switch_on;         // 6
+      if (c == Command::enable_operation) {
+        state_ = State::operation_enabled;  // 4
+      }
+      if (c == Command::shutdown) {
+        state_ = State::ready_to_switch_on;  // 6
+      }
       if (c == Command::quick_stop || c == Command::disable_voltage) {
         state_ = State::switch_on_disabled;  // 10
       }
       break;
     case State::operation_enabled:
-      if (c == Command::switch_on) state_ = State::switched_on;               // 5
-      if (c == Command::shutdown) state_ = State::ready_to_switch_on;         // 8
-      if (c == Command::disable_voltage) state_ = State::switch_on_disabled;  // 9
-      if (c == Command::quick_stop) state_ = State::quick_stop_active;        // 11
+      if (c == Command::switch_on) {
+        state_ = State::switched_on;  // 5
+      }
+      if (c == Command::shutdown) {
+        state_ = State::ready_to_switch_on;  // 8
+      }
+      if (c == Command::disable_voltage) {
+        state_ = State::switch_on_disabled;  // 9
+      }
+      if (c == Command::quick_stop) {
+        state_ = State::quick_stop_active;  // 11
+      }
       break;
     case State::quick_stop_active:
-      if (c == Command::disable_voltage) state_ = State::switch_on_disabled;  // 12
+      if (c == Command::disable_voltage) {
+        state_ = State::switch_on_disabled;  // 12
+      }
       break;
     case State::fault:
-      if (c == Command::fault_reset) state_ = State::switch_on_disabled;  // 15
+      if (c == Command::fault_reset) {
+        state_ = State::switch_on_disabled;  // 15
+      }
       break;
   }
   return c;
@@ -183,7 +225,9 @@ Command DriveStateMachine::on_controlword(std::uint16_t controlword) noexcept {
 std::uint16_t DriveMaster::toward_operation_enabled(std::uint16_t statusword,
                                                     FaultPolicy policy) noexcept {
   const auto state = state_from_statusword(statusword);
-  if (!state) return choose(cw::kDisableVoltage);  // not a CiA 402 statusword: stay safe
+  if (!state) {
+    return choose(cw::kDisableVoltage);  // not a CiA 402 statusword: stay safe
+  }
   switch (*state) {
     case State::not_ready_to_switch_on:
     case State::fault_reaction_active:
@@ -204,7 +248,9 @@ std::uint16_t DriveMaster::toward_operation_enabled(std::uint16_t statusword,
 }
 
 std::uint16_t DriveMaster::fault_reset() noexcept {
-  if (last_ & cw::kFaultReset) return choose(cw::kDisableVoltage);  // bit 7 low first
+  if (last_ & cw::kFaultReset) {
+    return choose(cw::kDisableVoltage);  // bit 7 low first
+  }
   return choose(cw::kFaultResetCommand);
 }
 

@@ -22,9 +22,15 @@ Frame make(std::uint32_t id, bool extended, std::initializer_list<std::uint8_t> 
 }
 
 int hex_digit(char c) noexcept {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  if (c >= '0' && c <= '9') {
+    return c - '0';
+  }
+  if (c >= 'a' && c <= 'f') {
+    return c - 'a' + 10;
+  }
+  if (c >= 'A' && c <= 'F') {
+    return c - 'A' + 10;
+  }
   return -1;
 }
 
@@ -39,8 +45,12 @@ Frame Frame::extended_id(std::uint32_t id, std::initializer_list<std::uint8_t> b
 }
 
 bool Frame::valid() const noexcept {
-  if (dlc > kMaxDlc || (remote && error)) return false;
-  if (error) return id <= kExtendedIdMask;
+  if (dlc > kMaxDlc || (remote && error)) {
+    return false;
+  }
+  if (error) {
+    return id <= kExtendedIdMask;
+  }
   return id <= (extended ? kExtendedIdMask : kStandardIdMask);
 }
 
@@ -49,7 +59,9 @@ bool operator==(const Frame& a, const Frame& b) noexcept {
       a.dlc != b.dlc) {
     return false;
   }
-  if (a.remote) return true;
+  if (a.remote) {
+    return true;
+  }
   const std::size_t n = std::min<std::size_t>(a.dlc, Frame::kMaxDlc);
   return std::equal(a.data.begin(), a.data.begin() + static_cast<std::ptrdiff_t>(n),
                     b.data.begin());
@@ -68,7 +80,9 @@ std::string to_string(const Frame& f) {
   std::string s(buf, static_cast<std::size_t>(n));
   if (f.remote) {
     s += 'R';
-    if (f.dlc != 0) s += std::to_string(f.dlc);
+    if (f.dlc != 0) {
+      s += std::to_string(f.dlc);
+    }
     return s;
   }
   const std::size_t len = std::min<std::size_t>(f.dlc, Frame::kMaxDlc);
@@ -76,7 +90,9 @@ std::string to_string(const Frame& f) {
     std::snprintf(buf, sizeof buf, "%02X", static_cast<unsigned>(f.data[i]));
     s += buf;
   }
-  if (f.dlc > Frame::kMaxDlc) s += "<dlc " + std::to_string(f.dlc) + ">";
+  if (f.dlc > Frame::kMaxDlc) {
+    s += "<dlc " + std::to_string(f.dlc) + ">";
+  }
   return s;
 }
 
@@ -96,7 +112,9 @@ std::ostream& operator<<(std::ostream& os, const Frame& f) {
 std::optional<Frame> parse_frame(std::string_view text) {
   Frame f;
   // Optional candump -L prefix: "(seconds.micros) interface ".
-  while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) text.remove_prefix(1);
+  while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) {
+    text.remove_prefix(1);
+  }
   while (!text.empty() && (text.back() == '\n' || text.back() == '\r' || text.back() == ' ')) {
     text.remove_suffix(1);
   }
@@ -109,7 +127,9 @@ std::optional<Frame> parse_frame(std::string_view text) {
     long long sec = 0;
     long long usec = 0;
     const char* b = text.data();
-    if (std::from_chars(b + 1, b + dot, sec).ptr != b + dot) return std::nullopt;
+    if (std::from_chars(b + 1, b + dot, sec).ptr != b + dot) {
+      return std::nullopt;
+    }
     const auto frac = text.substr(dot + 1, close - dot - 1);
     if (frac.size() != 6 || std::from_chars(frac.data(), frac.data() + frac.size(), usec).ptr !=
                                 frac.data() + frac.size()) {
@@ -118,19 +138,29 @@ std::optional<Frame> parse_frame(std::string_view text) {
     f.timestamp = FrameClock::time_point(std::chrono::duration_cast<FrameClock::duration>(
         std::chrono::seconds(sec) + std::chrono::microseconds(usec)));
     text.remove_prefix(close + 1);
-    while (!text.empty() && text.front() == ' ') text.remove_prefix(1);
+    while (!text.empty() && text.front() == ' ') {
+      text.remove_prefix(1);
+    }
     const auto space = text.find(' ');
-    if (space == std::string_view::npos) return std::nullopt;  // no interface name
+    if (space == std::string_view::npos) {
+      return std::nullopt;  // no interface name
+    }
     text.remove_prefix(space + 1);
-    while (!text.empty() && text.front() == ' ') text.remove_prefix(1);
+    while (!text.empty() && text.front() == ' ') {
+      text.remove_prefix(1);
+    }
   }
 
   const auto hash = text.find('#');
-  if (hash != 3 && hash != 8) return std::nullopt;
+  if (hash != 3 && hash != 8) {
+    return std::nullopt;
+  }
   std::uint32_t id = 0;
   for (std::size_t i = 0; i < hash; ++i) {
     const int d = hex_digit(text[i]);
-    if (d < 0) return std::nullopt;
+    if (d < 0) {
+      return std::nullopt;
+    }
     id = (id << 4) | static_cast<std::uint32_t>(d);
   }
   if (hash == 8) {
@@ -140,7 +170,9 @@ std::optional<Frame> parse_frame(std::string_view text) {
     } else {
       f.extended = true;
     }
-    if (id > Frame::kExtendedIdMask) return std::nullopt;
+    if (id > Frame::kExtendedIdMask) {
+      return std::nullopt;
+    }
   } else if (id > Frame::kStandardIdMask) {
     return std::nullopt;
   }
@@ -150,8 +182,12 @@ std::optional<Frame> parse_frame(std::string_view text) {
   if (!payload.empty() && (payload.front() == 'R' || payload.front() == 'r')) {
     f.remote = true;
     payload.remove_prefix(1);
-    if (payload.empty()) return f;
-    if (payload.size() != 1 || payload[0] < '0' || payload[0] > '8') return std::nullopt;
+    if (payload.empty()) {
+      return f;
+    }
+    if (payload.size() != 1 || payload[0] < '0' || payload[0] > '8') {
+      return std::nullopt;
+    }
     f.dlc = static_cast<std::uint8_t>(payload[0] - '0');
     return f;
   }
@@ -161,10 +197,14 @@ std::optional<Frame> parse_frame(std::string_view text) {
       ++i;
       continue;
     }
-    if (i + 1 >= payload.size() || n == Frame::kMaxDlc) return std::nullopt;
+    if (i + 1 >= payload.size() || n == Frame::kMaxDlc) {
+      return std::nullopt;
+    }
     const int hi = hex_digit(payload[i]);
     const int lo = hex_digit(payload[i + 1]);
-    if (hi < 0 || lo < 0) return std::nullopt;
+    if (hi < 0 || lo < 0) {
+      return std::nullopt;
+    }
     f.data[n++] = static_cast<std::uint8_t>((hi << 4) | lo);
     i += 2;
   }

@@ -95,23 +95,31 @@ InMemoryEndpoint::InMemoryEndpoint(std::shared_ptr<detail::Segment> segment,
   // EFD_SEMAPHORE: each read takes one unit, so the count is the number of frames in the ring
   // and the descriptor stays readable exactly while frames are waiting.
   event_fd_ = ::eventfd(0, EFD_SEMAPHORE | EFD_NONBLOCK | EFD_CLOEXEC);
-  if (event_fd_ < 0) throw std::system_error(last_error(), "InMemoryBus: eventfd");
+  if (event_fd_ < 0) {
+    throw std::system_error(last_error(), "InMemoryBus: eventfd");
+  }
 }
 
 InMemoryEndpoint::~InMemoryEndpoint() {
   {
     detail::SegmentLock guard(*segment_);
     for (auto& slot : segment_->endpoints) {
-      if (slot == this) slot = nullptr;
+      if (slot == this) {
+        slot = nullptr;
+      }
     }
   }
   ::close(event_fd_);
 }
 
 bool InMemoryEndpoint::accepts(const Frame& frame) const noexcept {
-  if (options_.filters.empty()) return true;
+  if (options_.filters.empty()) {
+    return true;
+  }
   for (const auto& f : options_.filters) {
-    if (f.matches(frame)) return true;
+    if (f.matches(frame)) {
+      return true;
+    }
   }
   return false;
 }
@@ -121,7 +129,9 @@ void InMemoryEndpoint::deliver(const Frame& frame) noexcept {
     // The controller's report updates the state at once; the frame itself is queued only for
     // an endpoint that asked for error frames.
     counters_.apply_error_frame(frame);
-    if (!options_.deliver_error_frames) return;
+    if (!options_.deliver_error_frames) {
+      return;
+    }
   } else if (!accepts(frame)) {
     return;
   }
@@ -148,7 +158,9 @@ std::error_code InMemoryEndpoint::send(const Frame& frame) noexcept {
   {
     detail::SegmentLock guard(*segment_);
     for (InMemoryEndpoint* ep : segment_->endpoints) {
-      if (ep != nullptr && ep != this) ep->deliver(stamped);
+      if (ep != nullptr && ep != this) {
+        ep->deliver(stamped);
+      }
     }
   }
   counters_.count_sent();
@@ -164,14 +176,22 @@ std::error_code InMemoryEndpoint::receive(Frame& frame, std::chrono::nanoseconds
       // The unit was written after head_ was published; the eventfd's own locking makes it
       // visible in practice, and the loop makes it certain without relying on the kernel.
       const std::size_t tail = tail_.load(std::memory_order_relaxed);
-      while (head_.load(std::memory_order_acquire) == tail) cpu_relax();
+      while (head_.load(std::memory_order_acquire) == tail) {
+        cpu_relax();
+      }
       frame = ring_[tail & mask_];
       tail_.store(tail + 1, std::memory_order_release);
-      if (!frame.error) counters_.count_received();
+      if (!frame.error) {
+        counters_.count_received();
+      }
       return {};
     }
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0 && errno != EAGAIN) return last_error();
+    if (n < 0 && errno == EINTR) {
+      continue;
+    }
+    if (n < 0 && errno != EAGAIN) {
+      return last_error();
+    }
 
     const auto left = deadline - std::chrono::steady_clock::now();
     if (left <= std::chrono::nanoseconds::zero()) {
@@ -180,7 +200,9 @@ std::error_code InMemoryEndpoint::receive(Frame& frame, std::chrono::nanoseconds
     const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
     const timespec ts{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
     pollfd p{event_fd_, POLLIN, 0};
-    if (::ppoll(&p, 1, &ts, nullptr) < 0 && errno != EINTR) return last_error();
+    if (::ppoll(&p, 1, &ts, nullptr) < 0 && errno != EINTR) {
+      return last_error();
+    }
   }
 }
 

@@ -33,16 +33,24 @@ std::error_code last_error() noexcept {
 struct FdGuard {
   int fd;
   ~FdGuard() {
-    if (fd >= 0) ::close(fd);
+    if (fd >= 0) {
+      ::close(fd);
+    }
   }
 };
 
 can_frame to_kernel(const Frame& f) noexcept {
   can_frame cf{};
   cf.can_id = f.id;
-  if (f.extended) cf.can_id |= CAN_EFF_FLAG;
-  if (f.remote) cf.can_id |= CAN_RTR_FLAG;
-  if (f.error) cf.can_id = (f.id & CAN_ERR_MASK) | CAN_ERR_FLAG;
+  if (f.extended) {
+    cf.can_id |= CAN_EFF_FLAG;
+  }
+  if (f.remote) {
+    cf.can_id |= CAN_RTR_FLAG;
+  }
+  if (f.error) {
+    cf.can_id = (f.id & CAN_ERR_MASK) | CAN_ERR_FLAG;
+  }
   cf.len = f.dlc;
   std::memcpy(cf.data, f.data.data(), sizeof cf.data);
   return cf;
@@ -72,13 +80,19 @@ SocketCanBus::SocketCanBus(SocketCanOptions options) : options_(std::move(option
          std::make_error_code(std::errc::invalid_argument));
   }
   FdGuard sock{::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW)};
-  if (sock.fd < 0) fail("socket(PF_CAN, SOCK_RAW, CAN_RAW)", last_error());
+  if (sock.fd < 0) {
+    fail("socket(PF_CAN, SOCK_RAW, CAN_RAW)", last_error());
+  }
 
   const unsigned index = ::if_nametoindex(name.c_str());
-  if (index == 0) fail("no such interface", last_error());
+  if (index == 0) {
+    fail("no such interface", last_error());
+  }
 
   const auto set = [&](int level, int option, const void* value, socklen_t size, const char* what) {
-    if (::setsockopt(sock.fd, level, option, value, size) != 0) fail(what, last_error());
+    if (::setsockopt(sock.fd, level, option, value, size) != 0) {
+      fail(what, last_error());
+    }
   };
   if (!options_.filters.empty()) {
     // The kernel's default is to accept everything; an empty CAN_RAW_FILTER would accept
@@ -120,7 +134,9 @@ SocketCanBus::SocketCanBus(SocketCanOptions options) : options_(std::move(option
 }
 
 SocketCanBus::~SocketCanBus() {
-  if (fd_ >= 0) ::close(fd_);
+  if (fd_ >= 0) {
+    ::close(fd_);
+  }
 }
 
 std::error_code SocketCanBus::send(const Frame& frame) noexcept {
@@ -161,7 +177,9 @@ std::error_code SocketCanBus::receive(Frame& frame, std::chrono::nanoseconds tim
     if (n == static_cast<ssize_t>(sizeof cf)) {
       Frame f = from_kernel(cf);
       for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
-        if (c->cmsg_level != SOL_SOCKET) continue;
+        if (c->cmsg_level != SOL_SOCKET) {
+          continue;
+        }
         if (c->cmsg_type == SCM_TIMESTAMPNS) {
           timespec ts{};
           std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
@@ -180,16 +198,24 @@ std::error_code SocketCanBus::receive(Frame& frame, std::chrono::nanoseconds tim
       }
       if (f.error) {
         counters_.apply_error_frame(f);
-        if (!options_.deliver_error_frames) continue;
+        if (!options_.deliver_error_frames) {
+          continue;
+        }
       } else {
         counters_.count_received();
       }
       frame = f;
       return {};
     }
-    if (n >= 0) continue;  // not a classic CAN frame (CAN FD is not enabled): skip it
-    if (errno == EINTR) continue;
-    if (errno != EAGAIN && errno != EWOULDBLOCK) return last_error();
+    if (n >= 0) {
+      continue;  // not a classic CAN frame (CAN FD is not enabled): skip it
+    }
+    if (errno == EINTR) {
+      continue;
+    }
+    if (errno != EAGAIN && errno != EWOULDBLOCK) {
+      return last_error();
+    }
 
     const auto left = deadline - std::chrono::steady_clock::now();
     if (left <= std::chrono::nanoseconds::zero()) {
@@ -198,7 +224,9 @@ std::error_code SocketCanBus::receive(Frame& frame, std::chrono::nanoseconds tim
     const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
     const timespec ts{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
     pollfd p{fd_, POLLIN, 0};
-    if (::ppoll(&p, 1, &ts, nullptr) < 0 && errno != EINTR) return last_error();
+    if (::ppoll(&p, 1, &ts, nullptr) < 0 && errno != EINTR) {
+      return last_error();
+    }
   }
 }
 

@@ -159,7 +159,9 @@ TEST(Decoder, CountsRejectionsPerReason) {
     }
   }
   const auto good = all_kinds_of_message();
-  for (const Message& m : good) EXPECT_TRUE(d.decode(encode(m)).ok());
+  for (const Message& m : good) {
+    EXPECT_TRUE(d.decode(encode(m)).ok());
+  }
   for (std::size_t i = 0; i < kRejectCount; ++i) {
     EXPECT_EQ(d.rejected(static_cast<Reject>(i)), expected[i]) << to_string(static_cast<Reject>(i));
   }
@@ -180,7 +182,9 @@ TEST(Decode, ArbitraryFramesAreSafeAndAcceptedOnesAreExact) {
     f.dlc = static_cast<std::uint8_t>(rng() % 16);
     f.remote = rng() % 50 == 0;
     f.extended = rng() % 50 == 0;
-    for (auto& b : f.data) b = static_cast<std::uint8_t>(byte(rng));
+    for (auto& b : f.data) {
+      b = static_cast<std::uint8_t>(byte(rng));
+    }
     // Bias towards the protocol's own ids and lengths, so acceptance is exercised too.
     if (i % 2 == 0) {
       static constexpr std::uint32_t bases[] = {0x000, 0x080, 0x180, 0x200, 0x700};

@@ -68,7 +68,9 @@ TEST(Controlword, CommandPatterns) {
 DriveStateMachine in_state(State target) {
   DriveStateMachine d;
   auto step = [&d](std::uint16_t c) { d.on_controlword(c); };
-  if (target == State::not_ready_to_switch_on) return d;
+  if (target == State::not_ready_to_switch_on) {
+    return d;
+  }
   d.initialisation_complete();
   switch (target) {
     case State::ready_to_switch_on:
@@ -159,7 +161,9 @@ TEST(DriveStateMachine, AutomaticTransitions) {
 
 TEST(DriveStateMachine, FaultFromEveryStateAndResetOnTheRisingEdgeOnly) {
   for (State s : kAllStates) {
-    if (s == State::fault) continue;
+    if (s == State::fault) {
+      continue;
+    }
     DriveStateMachine d = in_state(s);
     d.fault_detected();  // 13
     EXPECT_EQ(d.state(), State::fault_reaction_active) << to_string(s);

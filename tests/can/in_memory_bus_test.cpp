@@ -54,7 +54,9 @@ TEST(InMemoryBus, KeepsTheOrderOfEachSender) {
   InMemoryBus bus(1024);
   auto a = bus.connect();
   auto b = bus.connect();
-  for (std::uint8_t i = 0; i < 200; ++i) ASSERT_FALSE(a->send(Frame::standard(0x200, {i})));
+  for (std::uint8_t i = 0; i < 200; ++i) {
+    ASSERT_FALSE(a->send(Frame::standard(0x200, {i})));
+  }
   for (std::uint8_t i = 0; i < 200; ++i) {
     Frame f;
     ASSERT_FALSE(b->receive(f, 0ns));
@@ -100,7 +102,9 @@ TEST(InMemoryBus, AFullQueueDropsAndCounts) {
   InMemoryBus bus(4);
   auto a = bus.connect();
   auto slow = bus.connect();
-  for (std::uint8_t i = 0; i < 10; ++i) ASSERT_FALSE(a->send(Frame::standard(0x181, {i})));
+  for (std::uint8_t i = 0; i < 10; ++i) {
+    ASSERT_FALSE(a->send(Frame::standard(0x181, {i})));
+  }
   EXPECT_EQ(slow->status().rx_dropped, 6U);
   EXPECT_EQ(a->status().frames_sent, 10U);
   for (std::uint8_t i = 0; i < 4; ++i) {
@@ -145,7 +149,9 @@ TEST(InMemoryBus, FiltersSelectIdentifiers) {
   a->send(Frame::extended_id(0x181, {1}));  // same number, other format: not accepted
   std::vector<std::uint32_t> got;
   Frame f;
-  while (!b->receive(f, 0ns)) got.push_back(f.id);
+  while (!b->receive(f, 0ns)) {
+    got.push_back(f.id);
+  }
   EXPECT_EQ(got, (std::vector<std::uint32_t>{0x181, 0x701, 0x77F, 0x181}));
 }
 
@@ -207,7 +213,9 @@ TEST(InMemoryBus, ErrorFramesBecomeBusState) {
 TEST(InMemoryBus, LimitsTheNumberOfEndpoints) {
   InMemoryBus bus;
   std::vector<std::unique_ptr<InMemoryEndpoint>> eps;
-  for (std::size_t i = 0; i < InMemoryBus::kMaxEndpoints; ++i) eps.push_back(bus.connect());
+  for (std::size_t i = 0; i < InMemoryBus::kMaxEndpoints; ++i) {
+    eps.push_back(bus.connect());
+  }
   EXPECT_THROW(bus.connect(), std::length_error);
   eps.pop_back();  // a slot frees when an endpoint goes
   EXPECT_NO_THROW(eps.push_back(bus.connect()));
@@ -228,16 +236,18 @@ TEST(InMemoryBus, EndpointsOutliveTheBusObject) {
 // Two threads send at once: nothing is lost, each sender's order holds, and every receiver sees
 // one and the same interleaving, as nodes on one wire do.
 TEST(InMemoryBus, ConcurrentSendersGiveOneOrderToAllReceivers) {
-  constexpr int kPerSender = 20000;
+  constexpr std::size_t kPerSender = 20000;
   InMemoryBus bus(1 << 16);
   auto s1 = bus.connect();
   auto s2 = bus.connect();
   auto r1 = bus.connect();
   auto r2 = bus.connect();
   auto send_all = [](InMemoryEndpoint& ep, std::uint32_t id) {
-    for (int i = 0; i < kPerSender; ++i) {
+    for (std::size_t i = 0; i < kPerSender; ++i) {
       Frame f = Frame::standard(id, {0, 0, 0, 0});
-      for (int k = 0; k < 4; ++k) f.data[static_cast<std::size_t>(k)] = (i >> (8 * k)) & 0xFF;
+      for (int k = 0; k < 4; ++k) {
+        f.data[static_cast<std::size_t>(k)] = (i >> (8 * k)) & 0xFF;
+      }
       EXPECT_FALSE(ep.send(f));
     }
   };
@@ -246,7 +256,9 @@ TEST(InMemoryBus, ConcurrentSendersGiveOneOrderToAllReceivers) {
   auto receive_all = [](InMemoryEndpoint& ep, std::vector<Frame>& out) {
     out.reserve(2 * kPerSender);
     Frame f;
-    while (out.size() < 2 * kPerSender && !ep.receive(f, 5s)) out.push_back(f);
+    while (out.size() < 2 * kPerSender && !ep.receive(f, 5s)) {
+      out.push_back(f);
+    }
   };
   std::thread t1(send_all, std::ref(*s1), 0x101);
   std::thread t2(send_all, std::ref(*s2), 0x102);

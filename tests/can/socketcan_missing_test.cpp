@@ -21,7 +21,9 @@ void expect_clear_error(const std::string& name, std::initializer_list<int> allo
     EXPECT_NE(what.find("'" + name + "'"), std::string::npos) << what;
     EXPECT_NE(what.find(e.code().message()), std::string::npos) << what;
     bool expected_code = false;
-    for (int err : allowed) expected_code = expected_code || e.code().value() == err;
+    for (int err : allowed) {
+      expected_code = expected_code || e.code().value() == err;
+    }
     EXPECT_TRUE(expected_code) << what;
     std::cout << "error as reported: " << what << "\n";
   }

@@ -45,7 +45,9 @@ class Vcan : public testing::Test {
   static std::vector<Frame> drain(Bus& bus, std::chrono::milliseconds quiet = 100ms) {
     std::vector<Frame> got;
     Frame f;
-    while (!bus.receive(f, quiet)) got.push_back(f);
+    while (!bus.receive(f, quiet)) {
+      got.push_back(f);
+    }
     return got;
   }
 };
@@ -77,9 +79,13 @@ class RawSocket {
 std::string run(const std::string& command) {
   std::string out;
   FILE* p = ::popen(command.c_str(), "r");
-  if (p == nullptr) return out;
+  if (p == nullptr) {
+    return out;
+  }
   char buf[512];
-  while (std::fgets(buf, sizeof buf, p) != nullptr) out += buf;
+  while (std::fgets(buf, sizeof buf, p) != nullptr) {
+    out += buf;
+  }
   ::pclose(p);
   return out;
 }
@@ -94,10 +100,14 @@ TEST_F(Vcan, RoundTripBetweenTwoSockets) {
       Frame::standard(0x181, {1, 2, 3, 4, 5, 6}), Frame::standard(0x080),
       Frame::standard(0x7FF, {0xFF, 0xFE, 0xFD, 0xFC, 0xFB, 0xFA, 0xF9, 0xF8}),
       Frame::extended_id(0x1ABCDEF0 & Frame::kExtendedIdMask, {9}), remote};
-  for (const Frame& f : sent) ASSERT_FALSE(a.send(f)) << f;
+  for (const Frame& f : sent) {
+    ASSERT_FALSE(a.send(f)) << f;
+  }
   const auto got = drain(b);
   ASSERT_EQ(got.size(), sent.size());
-  for (std::size_t i = 0; i < sent.size(); ++i) EXPECT_EQ(got[i], sent[i]);
+  for (std::size_t i = 0; i < sent.size(); ++i) {
+    EXPECT_EQ(got[i], sent[i]);
+  }
   EXPECT_EQ(a.status().frames_sent, sent.size());
   EXPECT_EQ(b.status().frames_received, sent.size());
   Frame own;
@@ -125,7 +135,9 @@ TEST_F(Vcan, ReceiveFilterPassesOnlyTheConfiguredIds) {
   }
   ASSERT_FALSE(a.send(Frame::extended_id(0x181, {0})));
   std::vector<std::uint32_t> ids;
-  for (const Frame& f : drain(tpdo_and_heartbeats)) ids.push_back(f.id);
+  for (const Frame& f : drain(tpdo_and_heartbeats)) {
+    ids.push_back(f.id);
+  }
   EXPECT_EQ(ids, (std::vector<std::uint32_t>{0x181, 0x701, 0x77F, 0x181}));
 }
 
@@ -182,7 +194,9 @@ TEST_F(Vcan, CandumpLogOfOurFramesParsesBack) {
     std::vector<Frame> frames;
     std::ifstream in(log);
     for (std::string line; std::getline(in, line);) {
-      if (auto f = parse_frame(line)) frames.push_back(*f);
+      if (auto f = parse_frame(line)) {
+        frames.push_back(*f);
+      }
     }
     return frames;
   };
@@ -201,7 +215,9 @@ TEST_F(Vcan, CandumpLogOfOurFramesParsesBack) {
   const std::vector<Frame> sent = {
       co::encode(co::Sync{}), co::encode(co::Tpdo1{co::NodeId(1), 0x0237, -42}),
       co::encode(co::Heartbeat{co::NodeId(1), co::NmtState::operational})};
-  for (const Frame& f : sent) ASSERT_FALSE(bus.send(f));
+  for (const Frame& f : sent) {
+    ASSERT_FALSE(bus.send(f));
+  }
   std::vector<Frame> logged;
   for (int i = 0; i < 200 && logged.size() < seen_probes + sent.size(); ++i) {
     std::this_thread::sleep_for(50ms);
@@ -211,7 +227,9 @@ TEST_F(Vcan, CandumpLogOfOurFramesParsesBack) {
   ASSERT_EQ(logged.size(), seen_probes + sent.size()) << "candump log:\n"
                                                       << run("cat " + log.string());
   EXPECT_LE(seen_probes, probes);
-  for (std::size_t i = 0; i < seen_probes; ++i) EXPECT_EQ(logged[i], probe);
+  for (std::size_t i = 0; i < seen_probes; ++i) {
+    EXPECT_EQ(logged[i], probe);
+  }
   for (std::size_t i = 0; i < sent.size(); ++i) {
     EXPECT_EQ(logged[seen_probes + i], sent[i]);
     EXPECT_TRUE(logged[seen_probes + i].timestamp.has_value());

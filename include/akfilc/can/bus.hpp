@@ -82,7 +82,9 @@ class Bus {
   // receive() for callers that need not tell a timeout from an error.
   std::optional<Frame> try_receive(std::chrono::nanoseconds timeout) noexcept {
     Frame f;
-    if (receive(f, timeout)) return std::nullopt;
+    if (receive(f, timeout)) {
+      return std::nullopt;
+    }
     return f;
   }
 };

@@ -64,7 +64,9 @@ class NodeId {
   }
   // For values from outside (configuration, frames): empty when out of range.
   [[nodiscard]] static constexpr std::optional<NodeId> from(unsigned value) noexcept {
-    if (!is_valid(value)) return std::nullopt;
+    if (!is_valid(value)) {
+      return std::nullopt;
+    }
     return NodeId(static_cast<std::uint8_t>(value), Checked{});
   }
   // For values known to be valid; throws std::out_of_range otherwise (a compile error when
@@ -198,7 +200,9 @@ class Decoder {
 };
 
 constexpr std::uint8_t NodeId::check(unsigned value) {
-  if (!is_valid(value)) throw std::out_of_range("CANopen node id must be 1..127");
+  if (!is_valid(value)) {
+    throw std::out_of_range("CANopen node id must be 1..127");
+  }
   return static_cast<std::uint8_t>(value);
 }
 
