@@ -5,11 +5,10 @@
 //
 // Exit status: 0 done, 2 bad command line or scenario (nothing is written), 1 other failures.
 
-#include <getopt.h>
-
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <getopt.h>
 #include <iostream>
 #include <mutex>
 #include <sstream>
@@ -61,15 +60,16 @@ long parse_long(const char* s, const char* what, long lo, long hi) {
 }
 
 // Runs the methods, two at a time (one per core), printing progress as trials finish.
-std::vector<akfilc::MethodRun> run_all(const akfilc::Scenario& s, const std::vector<akfilc::Method>& methods,
-                                       bool quiet, const std::string& label) {
+std::vector<akfilc::MethodRun> run_all(const akfilc::Scenario& s,
+                                       const std::vector<akfilc::Method>& methods, bool quiet,
+                                       const std::string& label) {
   std::vector<akfilc::MethodRun> runs(methods.size());
   std::mutex print;
   auto progress = [&](const akfilc::MethodRun& run, int trial) {
     if (quiet) return;
     std::lock_guard<std::mutex> lock(print);
-    std::fprintf(stderr, "%s%-10s trial %3d/%d", label.c_str(), akfilc::to_string(run.method).c_str(),
-                 trial + 1, s.trials);
+    std::fprintf(stderr, "%s%-10s trial %3d/%d", label.c_str(),
+                 akfilc::to_string(run.method).c_str(), trial + 1, s.trials);
     for (std::size_t j = 0; j < s.axes.size(); ++j) {
       std::fprintf(stderr, "  %s mae %.3e", s.axes[j].plant.name.c_str(), run.trials.back()[j].mae);
     }
@@ -107,26 +107,38 @@ int main(int argc, char** argv) {
   long trials = -1;
   long seed = -1;
   bool quiet = false;
-  static const option options[] = {{"out", required_argument, nullptr, 'o'},
-                                   {"methods", required_argument, nullptr, 'm'},
-                                   {"trials", required_argument, nullptr, 't'},
-                                   {"seed", required_argument, nullptr, 's'},
-                                   {"sweep", required_argument, nullptr, 'w'},
-                                   {"quiet", no_argument, nullptr, 'q'},
-                                   {"help", no_argument, nullptr, 'h'},
-                                   {nullptr, 0, nullptr, 0}};
+  static const option options[] = {
+      {"out", required_argument, nullptr, 'o'},    {"methods", required_argument, nullptr, 'm'},
+      {"trials", required_argument, nullptr, 't'}, {"seed", required_argument, nullptr, 's'},
+      {"sweep", required_argument, nullptr, 'w'},  {"quiet", no_argument, nullptr, 'q'},
+      {"help", no_argument, nullptr, 'h'},         {nullptr, 0, nullptr, 0}};
   opterr = 0;
   int c = 0;
   while ((c = getopt_long(argc, argv, "o:m:t:s:w:qh", options, nullptr)) != -1) {
     switch (c) {
-      case 'o': out_dir = optarg; break;
-      case 'm': methods_arg = optarg; break;
-      case 't': trials = parse_long(optarg, "--trials", 1, 100000); break;
-      case 's': seed = parse_long(optarg, "--seed", 0, 0x7fffffffffffffffL); break;
-      case 'w': sweep_arg = optarg; break;
-      case 'q': quiet = true; break;
-      case 'h': std::cout << kUsage; return 0;
-      default: usage_error(std::string("unknown or incomplete option '") + argv[optind - 1] + "'");
+      case 'o':
+        out_dir = optarg;
+        break;
+      case 'm':
+        methods_arg = optarg;
+        break;
+      case 't':
+        trials = parse_long(optarg, "--trials", 1, 100000);
+        break;
+      case 's':
+        seed = parse_long(optarg, "--seed", 0, 0x7fffffffffffffffL);
+        break;
+      case 'w':
+        sweep_arg = optarg;
+        break;
+      case 'q':
+        quiet = true;
+        break;
+      case 'h':
+        std::cout << kUsage;
+        return 0;
+      default:
+        usage_error(std::string("unknown or incomplete option '") + argv[optind - 1] + "'");
     }
   }
   if (optind != argc - 1) usage_error("expected exactly one scenario file");
@@ -168,7 +180,8 @@ int main(int argc, char** argv) {
     usage_error(e.what());
   }
   if (methods.empty()) {
-    methods = sweep.empty() ? akfilc::default_methods() : std::vector<akfilc::Method>{akfilc::Method::akf_auto};
+    methods = sweep.empty() ? akfilc::default_methods()
+                            : std::vector<akfilc::Method>{akfilc::Method::akf_auto};
   }
 
   try {

@@ -1,8 +1,8 @@
-#include <akfilc/config/yaml_reader.hpp>
-
 #include <cmath>
 #include <filesystem>
 #include <sstream>
+
+#include <akfilc/config/yaml_reader.hpp>
 
 namespace akfilc {
 
@@ -32,8 +32,8 @@ std::string Range::describe() const {
   return s.str();
 }
 
-YamlMap::YamlMap(YAML::Node node, std::string path, std::shared_ptr<const std::string> file)
-    : node_(std::move(node)), path_(std::move(path)), file_(std::move(file)) {}
+YamlMap::YamlMap(const YAML::Node& node, std::string path, std::shared_ptr<const std::string> file)
+    : node_(node), path_(std::move(path)), file_(std::move(file)) {}
 
 YamlMap YamlMap::load_file(const std::string& path) {
   auto file = std::make_shared<const std::string>(path);
@@ -164,7 +164,7 @@ std::string YamlMap::string(const std::string& key, const std::string& fallback)
 
 std::string YamlMap::choice(const std::string& key, const std::string& fallback,
                             const std::vector<std::string>& choices) {
-  const std::string v = string(key, fallback);
+  std::string v = string(key, fallback);
   for (const auto& c : choices) {
     if (c == v) return v;
   }
@@ -189,11 +189,13 @@ std::vector<double> YamlMap::numbers(const std::string& key, std::size_t min_siz
       }
     }
     if (!ok || !range.contains(v)) {
-      fail(key, "element " + std::to_string(i) + ": expected " + range.describe() + ", got " + shown(n[i]));
+      fail(key, "element " + std::to_string(i) + ": expected " + range.describe() + ", got " +
+                    shown(n[i]));
     }
     out.push_back(v);
   }
-  if (out.size() < min_size) fail(key, "expected at least " + std::to_string(min_size) + " element(s)");
+  if (out.size() < min_size)
+    fail(key, "expected at least " + std::to_string(min_size) + " element(s)");
   return out;
 }
 

@@ -2,7 +2,8 @@
 
 namespace akfilc {
 
-AxisEstimator::AxisEstimator(const ArxModel& nominal, double x0, const ParameterFilterConfig& filter,
+AxisEstimator::AxisEstimator(const ArxModel& nominal, double x0,
+                             const ParameterFilterConfig& filter,
                              const StateFilterConfig& state_filter)
     : x0_(x0), parameters_(nominal, filter), state_(state_filter) {}
 

@@ -1,6 +1,6 @@
-#include <akfilc/estimation/parameter_filter.hpp>
-
 #include <stdexcept>
+
+#include <akfilc/estimation/parameter_filter.hpp>
 
 namespace akfilc {
 
@@ -11,12 +11,18 @@ using Impl = std::variant<ArxParameterFilter<3>, ArxParameterFilter<4>, ArxParam
 
 Impl make_impl(const ArxModel& nominal, const ParameterFilterConfig& config) {
   switch (nominal.parameter_count()) {
-    case 3: return ArxParameterFilter<3>(nominal, config);
-    case 4: return ArxParameterFilter<4>(nominal, config);
-    case 5: return ArxParameterFilter<5>(nominal, config);
-    case 6: return ArxParameterFilter<6>(nominal, config);
-    case 7: return ArxParameterFilter<7>(nominal, config);
-    default: throw std::invalid_argument("parameter filter: unsupported ARX orders");
+    case 3:
+      return ArxParameterFilter<3>(nominal, config);
+    case 4:
+      return ArxParameterFilter<4>(nominal, config);
+    case 5:
+      return ArxParameterFilter<5>(nominal, config);
+    case 6:
+      return ArxParameterFilter<6>(nominal, config);
+    case 7:
+      return ArxParameterFilter<7>(nominal, config);
+    default:
+      throw std::invalid_argument("parameter filter: unsupported ARX orders");
   }
 }
 

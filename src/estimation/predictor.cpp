@@ -1,7 +1,7 @@
-#include <akfilc/estimation/predictor.hpp>
-
 #include <cmath>
 #include <stdexcept>
+
+#include <akfilc/estimation/predictor.hpp>
 
 namespace akfilc {
 
@@ -14,9 +14,12 @@ PredictorKind parse_predictor(const std::string& name) {
 
 std::string to_string(PredictorKind kind) {
   switch (kind) {
-    case PredictorKind::hold: return "hold";
-    case PredictorKind::trend: return "trend";
-    case PredictorKind::automatic: return "auto";
+    case PredictorKind::hold:
+      return "hold";
+    case PredictorKind::trend:
+      return "trend";
+    case PredictorKind::automatic:
+      return "auto";
   }
   return "?";
 }
@@ -38,7 +41,8 @@ Predictor::Predictor(PredictorKind kind, const ArxModel& nominal, const Predicto
   double bmax = 0.0;
   for (int j = 0; j < nominal.na; ++j) amax = std::max(amax, std::abs(nominal.a[j]));
   for (int j = 0; j < nominal.nb; ++j) bmax = std::max(bmax, std::abs(nominal.b[j]));
-  for (int j = 0; j < nominal.na; ++j) scale_(j) = nominal.a[j] != 0.0 ? std::abs(nominal.a[j]) : amax;
+  for (int j = 0; j < nominal.na; ++j)
+    scale_(j) = nominal.a[j] != 0.0 ? std::abs(nominal.a[j]) : amax;
   for (int j = 0; j < nominal.nb; ++j) {
     scale_(nominal.na + j) = nominal.b[j] != 0.0 ? std::abs(nominal.b[j]) : bmax;
   }

@@ -1,6 +1,6 @@
-#include <akfilc/estimation/state_filter.hpp>
-
 #include <algorithm>
+
+#include <akfilc/estimation/state_filter.hpp>
 
 namespace akfilc {
 

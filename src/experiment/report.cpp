@@ -1,10 +1,10 @@
-#include <akfilc/experiment/report.hpp>
-
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
+
+#include <akfilc/experiment/report.hpp>
 
 namespace akfilc {
 
@@ -24,7 +24,8 @@ void check(std::ofstream& out, const std::string& path) {
 
 }  // namespace
 
-void write_trials_csv(const std::string& path, const Scenario& s, const std::vector<MethodRun>& runs) {
+void write_trials_csv(const std::string& path, const Scenario& s,
+                      const std::vector<MethodRun>& runs) {
   auto out = open_csv(path);
   out << "trial,method,axis,mae,mae_true,rms,max_abs,contraction,monotonic,predictor,"
          "a_hat,b_hat,o_hat,a_true,b_true,o_true\n";
@@ -42,7 +43,8 @@ void write_trials_csv(const std::string& path, const Scenario& s, const std::vec
   check(out, path);
 }
 
-void write_traces_csv(const std::string& path, const Scenario& s, const std::vector<MethodRun>& runs) {
+void write_traces_csv(const std::string& path, const Scenario& s,
+                      const std::vector<MethodRun>& runs) {
   auto out = open_csv(path);
   out << "method,axis,k,r,y,y_true,y_filtered,u\n";
   for (const auto& run : runs) {
@@ -59,7 +61,8 @@ void write_traces_csv(const std::string& path, const Scenario& s, const std::vec
   check(out, path);
 }
 
-void write_summary_csv(const std::string& path, const Scenario& s, const std::vector<MethodRun>& runs) {
+void write_summary_csv(const std::string& path, const Scenario& s,
+                       const std::vector<MethodRun>& runs) {
   auto out = open_csv(path);
   out << "method,axis,steady_mae,steady_from,trials_run,diverged\n";
   for (const auto& run : runs) {
@@ -91,8 +94,8 @@ void append_sweep_csv(const std::string& path, const Scenario& s, double q,
 std::string summary_table(const Scenario& s, const std::vector<MethodRun>& runs) {
   std::ostringstream t;
   const int from = s.steady_from();
-  t << "steady-state MAE [m], mean of trials " << from << "-" << s.trials - 1 << " ("
-    << s.name << ", q = " << s.weights.q << ", rho = " << s.weights.rho << ")\n";
+  t << "steady-state MAE [m], mean of trials " << from << "-" << s.trials - 1 << " (" << s.name
+    << ", q = " << s.weights.q << ", rho = " << s.weights.rho << ")\n";
   t << std::left << std::setw(12) << "method";
   for (const auto& a : s.axes) t << std::right << std::setw(12) << a.plant.name;
   t << "\n";

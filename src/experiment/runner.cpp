@@ -1,11 +1,10 @@
-#include <akfilc/experiment/runner.hpp>
-
 #include <cmath>
 #include <limits>
 #include <memory>
 #include <stdexcept>
 
 #include <akfilc/estimation/axis_estimator.hpp>
+#include <akfilc/experiment/runner.hpp>
 #include <akfilc/learning/axis_learner.hpp>
 
 namespace akfilc {
@@ -23,12 +22,18 @@ Method parse_method(const std::string& name) {
 
 std::string to_string(Method m) {
   switch (m) {
-    case Method::pid: return "pid";
-    case Method::norm_ilc: return "norm-ilc";
-    case Method::akf_hold: return "akf-hold";
-    case Method::akf_trend: return "akf-trend";
-    case Method::akf_auto: return "akf-auto";
-    case Method::oracle: return "oracle";
+    case Method::pid:
+      return "pid";
+    case Method::norm_ilc:
+      return "norm-ilc";
+    case Method::akf_hold:
+      return "akf-hold";
+    case Method::akf_trend:
+      return "akf-trend";
+    case Method::akf_auto:
+      return "akf-auto";
+    case Method::oracle:
+      return "oracle";
   }
   return "?";
 }
@@ -82,13 +87,15 @@ MethodRun run_method(const Scenario& s, Method method, const Progress& progress)
   }
   const int N = s.samples;
   const bool learns = method != Method::pid;
-  const bool adaptive = method == Method::akf_hold || method == Method::akf_trend || method == Method::akf_auto;
+  const bool adaptive =
+      method == Method::akf_hold || method == Method::akf_trend || method == Method::akf_auto;
 
   std::vector<AxisRunner> axes;
   axes.reserve(s.axes.size());
   for (std::size_t j = 0; j < s.axes.size(); ++j) {
     const AxisScenario& a = s.axes[j];
-    AxisRunner r{a, AxisPlant(a.plant, s.seed, static_cast<int>(j)), Pid(a.pid, s.period), nullptr, nullptr};
+    AxisRunner r{a, AxisPlant(a.plant, s.seed, static_cast<int>(j)), Pid(a.pid, s.period), nullptr,
+                 nullptr};
     // Every method gets the filters, so that the filtered output is there to compare; only the
     // adaptive ones plan with the estimate.
     r.estimator = std::make_unique<AxisEstimator>(a.nominal, a.plant.x0, s.filter, s.state_filter);
@@ -150,7 +157,8 @@ MethodRun run_method(const Scenario& s, Method method, const Progress& progress)
       if (learns) {
         LearnOutcome out;
         if (method == Method::oracle) {
-          out = ax.learner->learn_with_models(e, true_model(ax.plant, i), true_model(ax.plant, i + 1));
+          out = ax.learner->learn_with_models(e, true_model(ax.plant, i),
+                                              true_model(ax.plant, i + 1));
         } else {
           std::optional<TrialEstimate> est;
           const auto& st = ax.estimator->parameter_filter().stats();

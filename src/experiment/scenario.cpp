@@ -1,10 +1,9 @@
-#include <akfilc/experiment/scenario.hpp>
-
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
 
 #include <akfilc/config/yaml_reader.hpp>
+#include <akfilc/experiment/scenario.hpp>
 
 namespace akfilc {
 
@@ -81,7 +80,8 @@ void read_predictor(YamlMap& f, PredictorConfig& c) {
 
 void read_divergence(YamlMap& f, DivergenceConfig& c) {
   c.enabled = f.boolean("enabled", c.enabled);
-  c.worse_than_idle = f.number("worse_than_idle", c.worse_than_idle, Range{1.0, 1e308, true, false});
+  c.worse_than_idle =
+      f.number("worse_than_idle", c.worse_than_idle, Range{1.0, 1e308, true, false});
   c.streak = f.number("streak", c.streak, Range{1.0, 1e308, true, false});
   c.significance = f.number("significance", c.significance, Range{1.0, 1e308, true, false});
   f.finish();
@@ -90,7 +90,9 @@ void read_divergence(YamlMap& f, DivergenceConfig& c) {
 AxisScenario read_axis(YamlMap& a, int index, int trials) {
   AxisScenario ax;
   ax.plant = paper_axis(index % 2, false);
-  ax.plant.name = a.string("name", index == 0 ? "X" : index == 1 ? "Y" : "A" + std::to_string(index));
+  ax.plant.name = a.string("name", index == 0   ? "X"
+                                   : index == 1 ? "Y"
+                                                : "A" + std::to_string(index));
   if (auto p = a.map("plant")) {
     if (p->has("numerator") || p->has("denominator")) ax.plant.tf = read_tf(*p, "plant");
     if (!ax.plant.tf.is_stable()) {
@@ -129,7 +131,8 @@ AxisScenario read_axis(YamlMap& a, int index, int trials) {
   if (auto n = a.map("noise")) {
     auto& noise = ax.plant.noise;
     noise.process_std = n->number("process_std", noise.process_std, Range::non_negative());
-    noise.measurement_std = n->number("measurement_std", noise.measurement_std, Range::non_negative());
+    noise.measurement_std =
+        n->number("measurement_std", noise.measurement_std, Range::non_negative());
     noise.encoder_step = n->number("encoder_step", noise.encoder_step, Range::non_negative());
     n->finish();
   }
@@ -147,14 +150,16 @@ AxisScenario read_axis(YamlMap& a, int index, int trials) {
     model_offset = m->number("offset", 0.0);
   } else {
     na = nb = ax.plant.tf.order();
-    if (na > kMaxNa) a.fail("plant", "order above " + std::to_string(kMaxNa) + " needs a model section");
+    if (na > kMaxNa)
+      a.fail("plant", "order above " + std::to_string(kMaxNa) + " needs a model section");
   }
   try {
     ax.nominal = ArxModel::from_transfer_function(model_tf, model_offset, na, nb);
   } catch (const std::invalid_argument& e) {
     where->fail(m ? "na" : "plant", e.what());
   }
-  if (!ax.nominal.is_stable()) where->fail(m ? "denominator" : "plant", "the nominal model is unstable");
+  if (!ax.nominal.is_stable())
+    where->fail(m ? "denominator" : "plant", "the nominal model is unstable");
   if (m) m->finish();
   if (auto pid = a.map("pid")) {
     ax.pid.kp = pid->number("kp", 0.0);
@@ -193,7 +198,8 @@ Scenario load_scenario(const std::string& path) {
     s.error_source = l->choice("error_source", "measured", {"measured", "filtered"}) == "filtered"
                          ? ErrorSource::filtered
                          : ErrorSource::measured;
-    s.min_update_fraction = l->number("min_update_fraction", s.min_update_fraction, Range::closed(0, 1));
+    s.min_update_fraction =
+        l->number("min_update_fraction", s.min_update_fraction, Range::closed(0, 1));
     l->finish();
   }
   if (auto f = root.map("filter")) read_filter(*f, s.filter);
@@ -215,7 +221,8 @@ Scenario load_scenario(const std::string& path) {
   }
 
   if (s.reference_name == "paper") {
-    if (s.axes.size() != 2) root.fail("axes", "the paper reference has two axes; give a CSV reference for others");
+    if (s.axes.size() != 2)
+      root.fail("axes", "the paper reference has two axes; give a CSV reference for others");
     s.reference = paper_reference(s.samples);
   } else {
     std::filesystem::path csv(s.reference_name);

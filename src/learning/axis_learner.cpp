@@ -1,6 +1,6 @@
-#include <akfilc/learning/axis_learner.hpp>
-
 #include <chrono>
+
+#include <akfilc/learning/axis_learner.hpp>
 
 namespace akfilc {
 
@@ -14,10 +14,12 @@ AxisLearner::AxisLearner(const ArxModel& nominal, double x0, const Eigen::Vector
       guard_(config.divergence),
       u_(Eigen::VectorXd::Zero(reference.size())),
       prior_(nominal) {
-  guard_.set_idle_error((reference - free_response(nominal, x0, static_cast<int>(reference.size()))).norm());
+  guard_.set_idle_error(
+      (reference - free_response(nominal, x0, static_cast<int>(reference.size()))).norm());
 }
 
-LearnOutcome AxisLearner::learn(const Eigen::VectorXd& e_i, const std::optional<TrialEstimate>& estimate) {
+LearnOutcome AxisLearner::learn(const Eigen::VectorXd& e_i,
+                                const std::optional<TrialEstimate>& estimate) {
   if (!cfg_.adaptive) return apply(e_i, nominal_, nominal_, "nominal");
   // G^_i is what the filter ended the trial with (the prior itself if it never updated).
   const ArxModel current = estimate ? estimate->model : prior_;

@@ -1,5 +1,6 @@
-#include <Eigen/Cholesky>
 #include <stdexcept>
+
+#include <Eigen/Cholesky>
 
 #include <akfilc/learning/solver.hpp>
 
@@ -11,7 +12,9 @@ SolverKind parse_solver(const std::string& name) {
   throw std::invalid_argument("unknown solver '" + name + "' (expected riccati or dense)");
 }
 
-std::string to_string(SolverKind kind) { return kind == SolverKind::dense ? "dense" : "riccati"; }
+std::string to_string(SolverKind kind) {
+  return kind == SolverKind::dense ? "dense" : "riccati";
+}
 
 void DenseSolver::solve(const ArxModel& model, const Weights& w, const Eigen::VectorXd& e_tilde,
                         Eigen::VectorXd& du) {
@@ -21,7 +24,8 @@ void DenseSolver::solve(const ArxModel& model, const Weights& w, const Eigen::Ve
   Eigen::MatrixXd M = Eigen::MatrixXd::Identity(n, n) * w.rho;
   M.selfadjointView<Eigen::Lower>().rankUpdate(G.transpose(), w.q);
   const Eigen::LLT<Eigen::MatrixXd> llt(M.selfadjointView<Eigen::Lower>());
-  if (llt.info() != Eigen::Success) throw std::runtime_error("dense solve: M is not positive definite");
+  if (llt.info() != Eigen::Success)
+    throw std::runtime_error("dense solve: M is not positive definite");
   du = llt.solve(w.q * (G.transpose() * e_tilde));
 }
 

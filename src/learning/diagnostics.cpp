@@ -1,10 +1,11 @@
-#include <akfilc/learning/diagnostics.hpp>
-
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
+
+#include <Eigen/Eigenvalues>
+
+#include <akfilc/learning/diagnostics.hpp>
 
 namespace akfilc {
 

@@ -70,9 +70,15 @@ void RiccatiSolver::solve(const ArxModel& model, const Weights& w, const Eigen::
     return;
   }
   switch (model.state_dimension()) {
-    case 1: riccati<1>(model, w, e_tilde, du, work_); break;
-    case 2: riccati<2>(model, w, e_tilde, du, work_); break;
-    default: riccati<3>(model, w, e_tilde, du, work_); break;
+    case 1:
+      riccati<1>(model, w, e_tilde, du, work_);
+      break;
+    case 2:
+      riccati<2>(model, w, e_tilde, du, work_);
+      break;
+    default:
+      riccati<3>(model, w, e_tilde, du, work_);
+      break;
   }
 }
 

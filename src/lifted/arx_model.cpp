@@ -1,12 +1,13 @@
-#include <akfilc/lifted/arx_model.hpp>
-
 #include <cmath>
 #include <complex>
 #include <stdexcept>
 
+#include <akfilc/lifted/arx_model.hpp>
+
 namespace akfilc {
 
-ArxModel ArxModel::from_transfer_function(const TransferFunction& tf, double offset, int na, int nb) {
+ArxModel ArxModel::from_transfer_function(const TransferFunction& tf, double offset, int na,
+                                          int nb) {
   if (na < 1 || na > kMaxNa || nb < 1 || nb > kMaxNb) {
     throw std::invalid_argument("ARX orders must be 1 <= na <= " + std::to_string(kMaxNa) +
                                 " and 1 <= nb <= " + std::to_string(kMaxNb));

@@ -1,7 +1,7 @@
-#include <akfilc/plant/plant.hpp>
-
 #include <cmath>
 #include <numbers>
+
+#include <akfilc/plant/plant.hpp>
 
 namespace akfilc {
 
@@ -70,7 +70,8 @@ PlantSample AxisPlant::begin_trial(int trial) {
   params_ = parameters(trial);
   x_hist_.assign(params_.a.size(), config_.x0);
   u_hist_.assign(params_.b.size(), 0.0);
-  rng_.seed(mix_seed(seed_, static_cast<std::uint64_t>(axis_index_), static_cast<std::uint64_t>(trial)));
+  rng_.seed(
+      mix_seed(seed_, static_cast<std::uint64_t>(axis_index_), static_cast<std::uint64_t>(trial)));
   normal_.reset();
   return {measure(), x_hist_.front()};
 }

@@ -1,10 +1,11 @@
-#include <akfilc/plant/transfer_function.hpp>
-
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
+
+#include <Eigen/Eigenvalues>
+
+#include <akfilc/plant/transfer_function.hpp>
 
 namespace akfilc {
 

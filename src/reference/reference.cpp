@@ -1,11 +1,11 @@
-#include <akfilc/reference/reference.hpp>
-
 #include <charconv>
 #include <cmath>
 #include <fstream>
 #include <numbers>
 #include <sstream>
 #include <vector>
+
+#include <akfilc/reference/reference.hpp>
 
 namespace akfilc {
 
@@ -65,7 +65,8 @@ Reference load_reference_csv(const std::string& path, int axes) {
     if (!t.empty() && t.back() == ',') fields.emplace_back();
     std::vector<double> row(fields.size());
     bool numeric = true;
-    for (std::size_t j = 0; j < fields.size(); ++j) numeric = numeric && parse_double(fields[j], row[j]);
+    for (std::size_t j = 0; j < fields.size(); ++j)
+      numeric = numeric && parse_double(fields[j], row[j]);
     if (!numeric && !seen_data) {
       seen_data = true;  // a header line: only the first non-comment line may be one
       continue;
@@ -73,13 +74,14 @@ Reference load_reference_csv(const std::string& path, int axes) {
     seen_data = true;
     const std::string where = path + ":" + std::to_string(line_no) + ": ";
     if (static_cast<int>(fields.size()) != axes) {
-      throw ReferenceError(where + "expected " + std::to_string(axes) + " column(s), one per axis, found " +
-                           std::to_string(fields.size()));
+      throw ReferenceError(where + "expected " + std::to_string(axes) +
+                           " column(s), one per axis, found " + std::to_string(fields.size()));
     }
     for (std::size_t j = 0; j < fields.size(); ++j) {
       double v = 0.0;
       if (!parse_double(fields[j], v)) {
-        throw ReferenceError(where + "column " + std::to_string(j + 1) + ": '" + fields[j] + "' is not a number");
+        throw ReferenceError(where + "column " + std::to_string(j + 1) + ": '" + fields[j] +
+                             "' is not a number");
       }
       if (!std::isfinite(v)) {
         throw ReferenceError(where + "column " + std::to_string(j + 1) + ": value must be finite");
@@ -89,7 +91,8 @@ Reference load_reference_csv(const std::string& path, int axes) {
   }
   const auto rows = static_cast<Eigen::Index>(values.size() / static_cast<std::size_t>(axes));
   if (rows < 2) {
-    throw ReferenceError(path + ": a reference needs at least two data rows (k = 0..N, N >= 1), found " +
+    throw ReferenceError(path +
+                         ": a reference needs at least two data rows (k = 0..N, N >= 1), found " +
                          std::to_string(rows));
   }
   Eigen::MatrixXd r(rows, axes);

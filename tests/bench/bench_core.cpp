@@ -1,10 +1,10 @@
 // Speed of the per-sample filter and of the between-trial update (numbers for the closing note;
 // no timing assertions in tests). Run: build/tests/bench/bench_core
-#include <benchmark/benchmark.h>
-
 #include <cmath>
 #include <random>
 #include <vector>
+
+#include <benchmark/benchmark.h>
 
 #include <akfilc/estimation/axis_estimator.hpp>
 #include <akfilc/estimation/parameter_filter.hpp>
@@ -33,7 +33,9 @@ Data trial_data(int n) {
   return d;
 }
 
-ArxModel paper_x() { return ArxModel::from_transfer_function(TransferFunction::first_order(0.000691, 0.9324), 0, 1, 1); }
+ArxModel paper_x() {
+  return ArxModel::from_transfer_function(TransferFunction::first_order(0.000691, 0.9324), 0, 1, 1);
+}
 
 // One parameter-filter step (spec 5a), ARX(1,1): the cost per axis per sample.
 void BM_ParameterFilterStep(benchmark::State& state) {
@@ -59,9 +61,9 @@ BENCHMARK(BM_ParameterFilterStep);
 // state filter), as the loop thread calls it.
 void BM_ParameterFilterFacadeStep(benchmark::State& state) {
   const Data d = trial_data(4096);
-  const ArxModel nom = ArxModel::from_transfer_function(TransferFunction::first_order(0.000691, 0.9324), 0,
-                                                        static_cast<int>(state.range(0)),
-                                                        static_cast<int>(state.range(1)));
+  const ArxModel nom = ArxModel::from_transfer_function(
+      TransferFunction::first_order(0.000691, 0.9324), 0, static_cast<int>(state.range(0)),
+      static_cast<int>(state.range(1)));
   ParameterFilter f(nom, {});
   f.begin_trial(nom, d.y[0]);
   std::size_t k = 0;
@@ -111,16 +113,28 @@ void BM_IlcUpdate(benchmark::State& state, SolverKind kind) {
   state.SetComplexityN(n);
 }
 BENCHMARK_CAPTURE(BM_IlcUpdate, riccati, SolverKind::riccati)
-    ->Arg(200)->Arg(1000)->Arg(2000)->Arg(5000)->Arg(20000)->Arg(100000)
-    ->Unit(benchmark::kMicrosecond)->Complexity(benchmark::oN);
+    ->Arg(200)
+    ->Arg(1000)
+    ->Arg(2000)
+    ->Arg(5000)
+    ->Arg(20000)
+    ->Arg(100000)
+    ->Unit(benchmark::kMicrosecond)
+    ->Complexity(benchmark::oN);
 BENCHMARK_CAPTURE(BM_IlcUpdate, dense, SolverKind::dense)
-    ->Arg(200)->Arg(1000)->Arg(2000)->Arg(5000)
-    ->Unit(benchmark::kMillisecond)->Iterations(1)->Complexity(benchmark::oNCubed);
+    ->Arg(200)
+    ->Arg(1000)
+    ->Arg(2000)
+    ->Arg(5000)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1)
+    ->Complexity(benchmark::oNCubed);
 
 // The solver alone, for the second-order model (state dimension 2).
 void BM_RiccatiSolveSecondOrder(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  const ArxModel m = ArxModel::from_transfer_function(TransferFunction({0.002, 0.001}, {1.0, -1.5, 0.56}), 0, 2, 2);
+  const ArxModel m = ArxModel::from_transfer_function(
+      TransferFunction({0.002, 0.001}, {1.0, -1.5, 0.56}), 0, 2, 2);
   RiccatiSolver s;
   const Eigen::VectorXd e = smooth_error(n);
   Eigen::VectorXd du;

@@ -16,8 +16,12 @@ AllocationCounter::AllocationCounter() {
   allocations = 0;
   armed = true;
 }
-AllocationCounter::~AllocationCounter() { armed = false; }
-std::size_t AllocationCounter::count() const { return allocations; }
+AllocationCounter::~AllocationCounter() {
+  armed = false;
+}
+std::size_t AllocationCounter::count() const {
+  return allocations;
+}
 }  // namespace akfilc::test
 
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
@@ -26,7 +30,9 @@ std::size_t AllocationCounter::count() const { return allocations; }
 #define AKFILC_COUNT_MALLOC 1
 #endif
 
-bool akfilc::test::counts_malloc() { return AKFILC_COUNT_MALLOC != 0; }
+bool akfilc::test::counts_malloc() {
+  return AKFILC_COUNT_MALLOC != 0;
+}
 
 #if AKFILC_COUNT_MALLOC
 // glibc lets an executable interpose malloc; the originals stay reachable as __libc_*.
@@ -69,9 +75,21 @@ void* counted_new(std::size_t n) {
   throw std::bad_alloc();
 }
 }  // namespace
-void* operator new(std::size_t n) { return counted_new(n); }
-void* operator new[](std::size_t n) { return counted_new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void* operator new(std::size_t n) {
+  return counted_new(n);
+}
+void* operator new[](std::size_t n) {
+  return counted_new(n);
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+  std::free(p);
+}

@@ -1,6 +1,5 @@
-#include <gtest/gtest.h>
-
 #include <Eigen/SVD>
+#include <gtest/gtest.h>
 
 #include <akfilc/experiment/runner.hpp>
 #include <akfilc/experiment/scenario.hpp>
@@ -9,8 +8,10 @@
 using namespace akfilc;
 
 TEST(Contraction, SmallestSingularValueMatchesSvd) {
-  for (auto m : {ArxModel::from_transfer_function(TransferFunction::first_order(0.000691, 0.9324), 0, 1, 1),
-                 ArxModel::from_transfer_function(TransferFunction({0.002, 0.001}, {1.0, -1.5, 0.56}), 0, 2, 2)}) {
+  for (auto m :
+       {ArxModel::from_transfer_function(TransferFunction::first_order(0.000691, 0.9324), 0, 1, 1),
+        ArxModel::from_transfer_function(TransferFunction({0.002, 0.001}, {1.0, -1.5, 0.56}), 0, 2,
+                                         2)}) {
     for (int n : {50, 200}) {
       const Eigen::JacobiSVD<Eigen::MatrixXd> svd(lifted_matrix(m, n));
       const double exact = svd.singularValues().minCoeff();
@@ -91,10 +92,11 @@ TEST(DivergenceGuard, DoesNotFireOnThePaperOrRepetitiveScenarios) {
     for (std::uint64_t seed : {1, 2, 3, 4, 5}) {
       Scenario s = builtin_scenario(name);
       s.seed = seed;
-      for (Method m : {Method::norm_ilc, Method::akf_hold, Method::akf_trend, Method::akf_auto, Method::oracle}) {
+      for (Method m : {Method::norm_ilc, Method::akf_hold, Method::akf_trend, Method::akf_auto,
+                       Method::oracle}) {
         const MethodRun run = run_method(s, m);
-        EXPECT_FALSE(run.diverged) << name << " seed " << seed << " " << to_string(m) << ": "
-                                   << run.diverged_reason;
+        EXPECT_FALSE(run.diverged)
+            << name << " seed " << seed << " " << to_string(m) << ": " << run.diverged_reason;
         EXPECT_EQ(run.trials.size(), 50U);
       }
     }

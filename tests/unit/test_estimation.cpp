@@ -1,16 +1,14 @@
-#include <gtest/gtest.h>
-
-#include <Eigen/Eigenvalues>
-
 #include <cmath>
 #include <random>
 
+#include <Eigen/Eigenvalues>
+#include <gtest/gtest.h>
+
+#include "alloc_counter.hpp"
 #include <akfilc/estimation/axis_estimator.hpp>
 #include <akfilc/estimation/parameter_filter.hpp>
 #include <akfilc/estimation/state_filter.hpp>
 #include <akfilc/plant/plant.hpp>
-
-#include "alloc_counter.hpp"
 
 using namespace akfilc;
 
@@ -30,13 +28,16 @@ std::vector<double> prbs(int n, double amplitude, unsigned seed) {
   return u;
 }
 
-ArxModel nominal_of(const AxisPlantConfig& c) { return ArxModel::from_transfer_function(c.tf, 0.0, 1, 1); }
+ArxModel nominal_of(const AxisPlantConfig& c) {
+  return ArxModel::from_transfer_function(c.tf, 0.0, 1, 1);
+}
 
 }  // namespace
 
 TEST(ParameterFilter, RecoversGainPoleAndOffsetOfAPrbsTrialToOnePerMille) {
   for (int axis = 0; axis < 2; ++axis) {
-    AxisPlantConfig c = paper_axis(axis, false);  // paper noise: 2 um process, 5 um sensor, 1 um encoder
+    AxisPlantConfig c =
+        paper_axis(axis, false);  // paper noise: 2 um process, 5 um sensor, 1 um encoder
     c.offset = 5e-3;
     AxisPlant plant(c, 42, axis);
     // The filter starts 10 % off in a and b, and with no idea of the offset.
@@ -173,8 +174,8 @@ TEST(StateFilter, FilteredOutputIsCloserToTheTruePositionThanTheMeasurement) {
     err_meas += std::pow(s.measured - s.position, 2);
     err_filt += std::pow(yf - s.position, 2);
   }
-  EXPECT_LT(err_filt, 0.6 * err_meas) << "filtered rms " << std::sqrt(err_filt / 2000) << " measured rms "
-                                      << std::sqrt(err_meas / 2000);
+  EXPECT_LT(err_filt, 0.6 * err_meas) << "filtered rms " << std::sqrt(err_filt / 2000)
+                                      << " measured rms " << std::sqrt(err_meas / 2000);
   EXPECT_GT(sf.gain(), 0.0);
   EXPECT_LT(sf.gain(), 0.9);
 }

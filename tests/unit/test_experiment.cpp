@@ -12,7 +12,8 @@ struct Table {
   double pid[2], norm[2], hold[2], trend[2], automatic[2];
 };
 Table run_all(const std::string& name, std::uint64_t seed) {
-  Scenario s = load_scenario(std::string(AKFILC_SOURCE_DIR) + "/config/scenarios/" + name + ".yaml");
+  Scenario s =
+      load_scenario(std::string(AKFILC_SOURCE_DIR) + "/config/scenarios/" + name + ".yaml");
   s.seed = seed;
   Table t{};
   const int from = s.steady_from();
@@ -37,9 +38,11 @@ TEST_P(Accuracy, PaperScenario) {
   const Table t = run_all("paper", GetParam());
   EXPECT_LE(t.automatic[0], 8e-5);
   EXPECT_LE(t.automatic[1], 3e-5);
-  EXPECT_LE(t.automatic[0] * 20, t.norm[0]) << "AKF-ILC auto must be >= 20x better than norm-optimal ILC on X";
+  EXPECT_LE(t.automatic[0] * 20, t.norm[0])
+      << "AKF-ILC auto must be >= 20x better than norm-optimal ILC on X";
   // The product bar: at least as good as the better of hold and trend (1 % slack for noise).
-  for (int j = 0; j < 2; ++j) EXPECT_LE(t.automatic[j], 1.01 * std::min(t.hold[j], t.trend[j])) << "axis " << j;
+  for (int j = 0; j < 2; ++j)
+    EXPECT_LE(t.automatic[j], 1.01 * std::min(t.hold[j], t.trend[j])) << "axis " << j;
   // The paper's ordering: PID >> norm-optimal ILC > hold.
   for (int j = 0; j < 2; ++j) {
     EXPECT_GT(t.pid[j], 10 * t.norm[j]);
@@ -83,7 +86,8 @@ TEST(Experiment, EveryMethodSeesTheSameNoise) {
 
 TEST(Experiment, BuiltInAndShippedScenariosAgree) {
   for (const char* name : {"paper", "repetitive"}) {
-    const Scenario file = load_scenario(std::string(AKFILC_SOURCE_DIR) + "/config/scenarios/" + name + ".yaml");
+    const Scenario file =
+        load_scenario(std::string(AKFILC_SOURCE_DIR) + "/config/scenarios/" + name + ".yaml");
     const Scenario builtin = builtin_scenario(name);
     const MethodRun a = run_method(file, Method::akf_auto);
     const MethodRun b = run_method(builtin, Method::akf_auto);
@@ -98,5 +102,6 @@ TEST(Experiment, DenseAndRiccatiGiveTheSameRun) {
   const MethodRun r = run_method(s, Method::akf_auto);
   s.solver = SolverKind::dense;
   const MethodRun d = run_method(s, Method::akf_auto);
-  for (int j = 0; j < 2; ++j) EXPECT_NEAR(r.trials[9][j].mae, d.trials[9][j].mae, 1e-6 * r.trials[9][j].mae);
+  for (int j = 0; j < 2; ++j)
+    EXPECT_NEAR(r.trials[9][j].mae, d.trials[9][j].mae, 1e-6 * r.trials[9][j].mae);
 }

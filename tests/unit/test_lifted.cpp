@@ -1,7 +1,7 @@
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <random>
+
+#include <gtest/gtest.h>
 
 #include <akfilc/lifted/arx_model.hpp>
 
@@ -16,7 +16,8 @@ ArxModel first_order(double a, double b, double o = 0.0) {
   return m;
 }
 ArxModel second_order() {
-  ArxModel m = ArxModel::from_transfer_function(TransferFunction({0.002, -0.001}, {1.0, -1.5, 0.56}), 0.003, 2, 2);
+  ArxModel m = ArxModel::from_transfer_function(
+      TransferFunction({0.002, -0.001}, {1.0, -1.5, 0.56}), 0.003, 2, 2);
   return m;
 }
 }  // namespace
@@ -26,7 +27,8 @@ TEST(Lifted, FirstOrderImpulseAndFreeResponseMatchSpec4) {
   const auto g = impulse_response(m, 20);
   for (int k = 1; k <= 20; ++k) EXPECT_NEAR(g(k - 1), std::pow(0.9324, k - 1) * 0.000691, 1e-18);
   const auto d = free_response(m, 0.02, 20);
-  for (int k = 1; k <= 20; ++k) EXPECT_NEAR(d(k - 1), std::pow(0.9324, k) * 0.02 + 1e-4, 1e-15);  // a^k x0 + o
+  for (int k = 1; k <= 20; ++k)
+    EXPECT_NEAR(d(k - 1), std::pow(0.9324, k) * 0.02 + 1e-4, 1e-15);  // a^k x0 + o
   EXPECT_NEAR(m.offset(), 1e-4, 1e-18);
 }
 
@@ -53,11 +55,13 @@ TEST(Lifted, LinearSolvesInvertGAndItsTranspose) {
 }
 
 TEST(Lifted, OrdersAndStability) {
-  EXPECT_THROW(ArxModel::from_transfer_function(TransferFunction({1.0, 1.0}, {1.0, -1.0, 0.2}), 0, 1, 1),
-               std::invalid_argument);
+  EXPECT_THROW(
+      ArxModel::from_transfer_function(TransferFunction({1.0, 1.0}, {1.0, -1.0, 0.2}), 0, 1, 1),
+      std::invalid_argument);
   EXPECT_THROW(ArxModel::from_transfer_function(TransferFunction::first_order(1, 0.5), 0, 4, 1),
                std::invalid_argument);
-  const ArxModel over = ArxModel::from_transfer_function(TransferFunction::first_order(1, 0.5), 0, 2, 1);
+  const ArxModel over =
+      ArxModel::from_transfer_function(TransferFunction::first_order(1, 0.5), 0, 2, 1);
   EXPECT_EQ(over.na, 2);
   EXPECT_EQ(over.a[1], 0.0);
   EXPECT_TRUE(first_order(0.99, 1).is_stable());

@@ -1,6 +1,6 @@
-#include <gtest/gtest.h>
-
 #include <cmath>
+
+#include <gtest/gtest.h>
 
 #include <akfilc/plant/plant.hpp>
 #include <akfilc/plant/transfer_function.hpp>
@@ -28,7 +28,8 @@ TEST(TransferFunction, NormalisesAndFindsPoles) {
 }
 
 TEST(TransferFunction, RejectsWhatIsNotRelativeDegreeOne) {
-  EXPECT_THROW(TransferFunction({1.0, 2.0}, {1.0, 0.5}), std::invalid_argument);  // proper, not strictly
+  EXPECT_THROW(TransferFunction({1.0, 2.0}, {1.0, 0.5}),
+               std::invalid_argument);  // proper, not strictly
   EXPECT_THROW(TransferFunction({1.0}, {1.0, 0.5, 0.1}), std::invalid_argument);  // degree 2
   EXPECT_THROW(TransferFunction({1.0}, {0.0, 1.0}), std::invalid_argument);
   EXPECT_THROW(TransferFunction({0.0}, {1.0, 0.5}), std::invalid_argument);

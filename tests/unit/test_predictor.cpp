@@ -1,7 +1,7 @@
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <random>
+
+#include <gtest/gtest.h>
 
 #include <akfilc/estimation/predictor.hpp>
 
@@ -64,8 +64,8 @@ TEST(Predictor, AutoHoldsAConstantPlantAndFollowsADriftingOne) {
     int trend_trials = 0;
     for (int i = 0; i < 50; ++i) {
       const double k = drifting ? i : 0.0;
-      p.observe(estimate(model(a0 + na(rng), b0 * (1 - 0.01 * k) + nb(rng), 50e-6 * k + no(rng)), 2e-4,
-                         3e-4 * b0, 2e-6 * (1 - a0)));
+      p.observe(estimate(model(a0 + na(rng), b0 * (1 - 0.01 * k) + nb(rng), 50e-6 * k + no(rng)),
+                         2e-4, 3e-4 * b0, 2e-6 * (1 - a0)));
       if (p.uses_trend()[1] || p.uses_trend()[2]) ++trend_trials;
     }
     if (drifting) {

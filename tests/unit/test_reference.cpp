@@ -1,8 +1,8 @@
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+
+#include <gtest/gtest.h>
 
 #include <akfilc/reference/reference.hpp>
 
@@ -21,7 +21,7 @@ TEST(Reference, PaperProfile) {
 
 namespace {
 std::string write_temp(const std::string& name, const std::string& text) {
-  const std::string path = ::testing::TempDir() + name;
+  std::string path = ::testing::TempDir() + name;
   std::ofstream(path) << text;
   return path;
 }

@@ -1,14 +1,14 @@
 // akf-ilc-sim as a user runs it: bad scenario files stop it with exit status 2, a message that
 // names the file, line and key, and nothing written; a good one writes the CSV files.
-#include <gtest/gtest.h>
-#include <sys/wait.h>
-
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <string>
+#include <sys/wait.h>
+
+#include <gtest/gtest.h>
 
 namespace fs = std::filesystem;
 
@@ -57,15 +57,19 @@ TEST(SimCli, BadScenarioFilesExitTwoNamingFileLineAndKey) {
       {"unknown_key", replace(good, "seed: 1\n", "seed: 1\nsede: 2\n"), "sede", 6},
       {"wrong_type", replace(good, "  q: 1000 ", "  q: lots "), "learning.q", 0},
       {"alpha_range", good + "filter:\n  alpha: 1.5\n", "filter.alpha", 0},
-      {"unstable_plant", replace(good, "[1, -0.9324]", "[1, -1.02]"), "axes[0].plant.denominator", 0},
-      {"wear_to_zero", replace(good, "      wear: 0.01 ", "      wear: 0.05 "), "axes[0].variation.wear", 0},
+      {"unstable_plant", replace(good, "[1, -0.9324]", "[1, -1.02]"), "axes[0].plant.denominator",
+       0},
+      {"wear_to_zero", replace(good, "      wear: 0.01 ", "      wear: 0.05 "),
+       "axes[0].variation.wear", 0},
       {"bad_solver", replace(good, "solver: riccati", "solver: magic"), "learning.solver", 0},
-      {"nested_unknown", replace(good, "      drift: 5.0e-5 ", "      drfit: 5.0e-5 "), "axes[0].variation.drfit", 0},
+      {"nested_unknown", replace(good, "      drift: 5.0e-5 ", "      drfit: 5.0e-5 "),
+       "axes[0].variation.drfit", 0},
       {"negative_period", replace(good, "period: 0.01 ", "period: -0.01 "), "trial.period", 0},
       {"zero_samples", replace(good, "samples: 200 ", "samples: 0 "), "trial.samples", 0},
       {"bad_yaml", replace(good, "trials: 50", "trials: [50"), "", 0},
       {"duplicate_axis", replace(good, "  - name: Y", "  - name: X"), "axes[1].name", 0},
-      {"bad_orders", replace(good, "model: {na: 1, nb: 1}", "model: {na: 7, nb: 1}"), "axes[0].model.na", 0},
+      {"bad_orders", replace(good, "model: {na: 1, nb: 1}", "model: {na: 7, nb: 1}"),
+       "axes[0].model.na", 0},
   };
   for (const auto& c : cases) {
     const fs::path dir = fs::path(::testing::TempDir()) / ("akf_cli_" + std::string(c.name));
@@ -78,10 +82,12 @@ TEST(SimCli, BadScenarioFilesExitTwoNamingFileLineAndKey) {
     EXPECT_EQ(r.status, 2) << c.name << ": " << r.output;
     EXPECT_NE(r.output.find(file.string() + ":"), std::string::npos) << c.name << ": " << r.output;
     if (c.line > 0) {
-      EXPECT_NE(r.output.find(file.string() + ":" + std::to_string(c.line) + ":"), std::string::npos)
+      EXPECT_NE(r.output.find(file.string() + ":" + std::to_string(c.line) + ":"),
+                std::string::npos)
           << c.name << ": " << r.output;
     } else {
-      EXPECT_TRUE(std::regex_search(r.output, std::regex(":[0-9]+: "))) << c.name << ": " << r.output;
+      EXPECT_TRUE(std::regex_search(r.output, std::regex(":[0-9]+: ")))
+          << c.name << ": " << r.output;
     }
     EXPECT_NE(r.output.find(c.key), std::string::npos) << c.name << ": " << r.output;
     EXPECT_FALSE(fs::exists(out)) << c.name << ": nothing may be written";
@@ -93,7 +99,8 @@ TEST(SimCli, BadReferenceCsvNamesItsLine) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   std::ofstream(dir / "ref.csv") << "x,y\n0,0.02\n0.1,oops\n";
-  std::ofstream(dir / "s.yaml") << replace(paper_text(), "reference: paper ", "reference: ref.csv ");
+  std::ofstream(dir / "s.yaml") << replace(paper_text(), "reference: paper ",
+                                           "reference: ref.csv ");
   const Result r = run((dir / "s.yaml").string() + " --out " + (dir / "out").string());
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("ref.csv:3:"), std::string::npos) << r.output;
@@ -127,7 +134,8 @@ TEST(SimCli, WritesTheCsvFilesAndTheTable) {
   rows = 0;
   for (std::string line; std::getline(traces, line);) ++rows;
   EXPECT_EQ(rows, 1 + 2 * 2 * 201);
-  const Result sweep = run(scenario + " --out " + out.string() + " --trials 3 --sweep 10,1000 --quiet");
+  const Result sweep =
+      run(scenario + " --out " + out.string() + " --trials 3 --sweep 10,1000 --quiet");
   ASSERT_EQ(sweep.status, 0) << sweep.output;
   EXPECT_TRUE(fs::exists(out / "sweep.csv"));
 }

@@ -1,9 +1,9 @@
-#include <gtest/gtest.h>
-
-#include <Eigen/Cholesky>
 #include <cmath>
 #include <complex>
 #include <random>
+
+#include <Eigen/Cholesky>
+#include <gtest/gtest.h>
 
 #include <akfilc/learning/ilc_law.hpp>
 #include <akfilc/learning/solver.hpp>
@@ -64,7 +64,9 @@ Eigen::VectorXd random_error(std::mt19937& rng, int n) {
   return e;
 }
 
-double relative(const Eigen::VectorXd& a, const Eigen::VectorXd& b) { return (a - b).norm() / b.norm(); }
+double relative(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  return (a - b).norm() / b.norm();
+}
 
 }  // namespace
 

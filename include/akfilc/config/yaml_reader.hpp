@@ -50,7 +50,7 @@ struct Range {
 
 class YamlMap {
  public:
-  YamlMap(YAML::Node node, std::string path, std::shared_ptr<const std::string> file);
+  YamlMap(const YAML::Node& node, std::string path, std::shared_ptr<const std::string> file);
 
   /// Loads a file whose top level is a mapping. Throws ConfigError naming the file.
   static YamlMap load_file(const std::string& path);
@@ -65,7 +65,8 @@ class YamlMap {
   /// One of `choices`.
   std::string choice(const std::string& key, const std::string& fallback,
                      const std::vector<std::string>& choices);
-  std::vector<double> numbers(const std::string& key, std::size_t min_size, Range range = Range::any());
+  std::vector<double> numbers(const std::string& key, std::size_t min_size,
+                              Range range = Range::any());
   std::optional<YamlMap> map(const std::string& key);
   std::vector<YamlMap> list(const std::string& key);
 

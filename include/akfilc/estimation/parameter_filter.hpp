@@ -35,16 +35,16 @@
 namespace akfilc {
 
 struct ParameterFilterConfig {
-  double alpha = 0.98;  ///< forgetting factor of the Qth rule
-  double beta = 0.98;   ///< forgetting factor of the Reps rule
-  double u_gate = 0.0;  ///< no update while |u(k)| <= u_gate
-  double reps0 = 1e-10;      ///< initial Reps [m^2]
-  double reps_min = 1e-14;   ///< floor of the Reps rule [m^2]
+  double alpha = 0.98;      ///< forgetting factor of the Qth rule
+  double beta = 0.98;       ///< forgetting factor of the Reps rule
+  double u_gate = 0.0;      ///< no update while |u(k)| <= u_gate
+  double reps0 = 1e-10;     ///< initial Reps [m^2]
+  double reps_min = 1e-14;  ///< floor of the Reps rule [m^2]
   // Standard deviations relative to each parameter's scale (see the header comment).
-  double qth_std_init = 3e-7;  ///< initial per-sample std of omega
-  double qth_std_min = 1e-7;   ///< lower clip of the per-sample std
-  double qth_std_max = 1e-6;   ///< upper clip of the per-sample std
-  double p0_std = 0.20;        ///< initial std of a, b (relative)
+  double qth_std_init = 3e-7;      ///< initial per-sample std of omega
+  double qth_std_min = 1e-7;       ///< lower clip of the per-sample std
+  double qth_std_max = 1e-6;       ///< upper clip of the per-sample std
+  double p0_std = 0.20;            ///< initial std of a, b (relative)
   double p0_offset_std = 1e-3;     ///< initial std of the offset [m]
   double trial_std = 0.03;         ///< P inflation at each trial start, a and b (relative)
   double trial_offset_std = 1e-4;  ///< P inflation at each trial start, offset [m]
@@ -76,7 +76,8 @@ class ArxParameterFilter {
     for (int j = 0; j < na_; ++j) amax = std::max(amax, std::abs(nominal.a[j]));
     for (int j = 0; j < nb_; ++j) bmax = std::max(bmax, std::abs(nominal.b[j]));
     for (int j = 0; j < na_; ++j) scale_(j) = nominal.a[j] != 0.0 ? std::abs(nominal.a[j]) : amax;
-    for (int j = 0; j < nb_; ++j) scale_(na_ + j) = nominal.b[j] != 0.0 ? std::abs(nominal.b[j]) : bmax;
+    for (int j = 0; j < nb_; ++j)
+      scale_(na_ + j) = nominal.b[j] != 0.0 ? std::abs(nominal.b[j]) : bmax;
     const double one_minus_sum_a = std::max(std::abs(1.0 - nominal.sum_a()), 1e-6);
     scale_(NP - 1) = one_minus_sum_a * 1e-3;  // (1 - sum a) x 1 mm
     Vec p0_std = cfg_.p0_std * scale_;
@@ -165,7 +166,9 @@ class ArxParameterFilter {
     // (16): covariance matching with forgetting factors, floors and clips.
     reps_ = cfg_.beta * reps_ + (1.0 - cfg_.beta) * std::max(nu * nu - s, cfg_.reps_min);
     const Vec Knu = K * nu;
-    qth_ = (cfg_.alpha * qth_ + (1.0 - cfg_.alpha) * Knu.cwiseAbs2()).cwiseMax(qth_min_).cwiseMin(qth_max_);
+    qth_ = (cfg_.alpha * qth_ + (1.0 - cfg_.alpha) * Knu.cwiseAbs2())
+               .cwiseMax(qth_min_)
+               .cwiseMin(qth_max_);
     ++stats_.updates;
     stats_.innovation = nu;
   }
@@ -205,7 +208,8 @@ class ParameterFilter {
     return std::visit([](const auto& f) { return f.reps(); }, impl_);
   }
   const ParameterFilterStats& stats() const {
-    return std::visit([](const auto& f) -> const ParameterFilterStats& { return f.stats(); }, impl_);
+    return std::visit([](const auto& f) -> const ParameterFilterStats& { return f.stats(); },
+                      impl_);
   }
   int parameter_count() const { return na_ + nb_ + 1; }
   Eigen::VectorXd theta_vector() const;

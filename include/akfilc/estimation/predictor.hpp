@@ -34,15 +34,15 @@ std::string to_string(PredictorKind kind);
 
 struct PredictorConfig {
   // trend (spec 5c); a, b relative to their nominal scale, the offset in metres
-  double acc_std = 3e-4;         ///< white-acceleration std per trial^2, a and b
-  double acc_offset_std = 1e-6;  ///< white-acceleration std per trial^2, offset [m]
-  double rate0_std = 0.01;       ///< initial rate std per trial, a and b
+  double acc_std = 3e-4;           ///< white-acceleration std per trial^2, a and b
+  double acc_offset_std = 1e-6;    ///< white-acceleration std per trial^2, offset [m]
+  double rate0_std = 0.01;         ///< initial rate std per trial, a and b
   double rate0_offset_std = 1e-4;  ///< initial rate std per trial, offset [m]
   // auto
-  double forgetting = 0.9;   ///< weight of the past in the prediction-error scores
-  double switch_on = 0.5;    ///< trend when J_trend < switch_on J_hold
-  double switch_off = 0.8;   ///< back to hold when J_trend > switch_off J_hold
-  int min_evidence = 3;      ///< scored trials before auto may choose trend
+  double forgetting = 0.9;  ///< weight of the past in the prediction-error scores
+  double switch_on = 0.5;   ///< trend when J_trend < switch_on J_hold
+  double switch_off = 0.8;  ///< back to hold when J_trend > switch_off J_hold
+  int min_evidence = 3;     ///< scored trials before auto may choose trend
 };
 
 /// What the parameter filter ended trial i with.

@@ -9,11 +9,14 @@
 namespace akfilc {
 
 /// trials.csv: trial, method, axis, mae, mae_true, rms, max_abs, then the diagnostics.
-void write_trials_csv(const std::string& path, const Scenario& s, const std::vector<MethodRun>& runs);
+void write_trials_csv(const std::string& path, const Scenario& s,
+                      const std::vector<MethodRun>& runs);
 /// traces.csv: the final trial of every method, method, axis, k, r, y, y_true, y_filtered, u.
-void write_traces_csv(const std::string& path, const Scenario& s, const std::vector<MethodRun>& runs);
+void write_traces_csv(const std::string& path, const Scenario& s,
+                      const std::vector<MethodRun>& runs);
 /// summary.csv: method, axis, steady-state MAE (mean of the steady-state window), diverged.
-void write_summary_csv(const std::string& path, const Scenario& s, const std::vector<MethodRun>& runs);
+void write_summary_csv(const std::string& path, const Scenario& s,
+                       const std::vector<MethodRun>& runs);
 /// sweep.csv rows for one value of q (header written when `header`).
 void append_sweep_csv(const std::string& path, const Scenario& s, double q,
                       const std::vector<MethodRun>& runs, bool header);

@@ -26,9 +26,9 @@ struct LearnerConfig {
 };
 
 struct LearnOutcome {
-  ErrorStats error;          ///< of the trial just learned from
-  bool monotonic = true;     ///< ||e_i|| < ||e_{i-1}||
-  bool diverged = false;     ///< the divergence guard fired (learning stops)
+  ErrorStats error;       ///< of the trial just learned from
+  bool monotonic = true;  ///< ||e_i|| < ||e_{i-1}||
+  bool diverged = false;  ///< the divergence guard fired (learning stops)
   std::string divergence_reason;
   double contraction = 1.0;  ///< ||I - G^_{i+1} L_e||_2
   double solve_seconds = 0.0;
