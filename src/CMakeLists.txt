@@ -3,6 +3,7 @@
 #                      no I/O beyond the reference CSV, no threads
 #   akfilc_experiment  scenarios from YAML, the offline experiment runner, CSV output
 #   akfilc_can         CAN frames and buses, the CANopen drive protocol (knows no maths)
+#   akfilc_drive       the simulated drive node and the controller's CANopen master
 add_library(akfilc_core
   plant/transfer_function.cpp
   plant/plant.cpp
@@ -27,5 +28,8 @@ add_subdirectory(config)
 add_subdirectory(experiment)
 if(AKFILC_BUILD_CAN AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/can/CMakeLists.txt)
   add_subdirectory(can)
+endif()
+if(TARGET akfilc_can)
+  add_subdirectory(drive)
 endif()
 add_subdirectory(apps)

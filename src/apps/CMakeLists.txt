@@ -1,3 +1,11 @@
 add_executable(akf-ilc-sim akf_ilc_sim.cpp)
 target_link_libraries(akf-ilc-sim PRIVATE akfilc_experiment Threads::Threads akfilc_warnings)
 install(TARGETS akf-ilc-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+if(TARGET akfilc_drive)
+  add_executable(akf-ilc-drive-sim akf_ilc_drive_sim.cpp)
+  target_link_libraries(akf-ilc-drive-sim PRIVATE akfilc_drive akfilc_warnings)
+  target_compile_definitions(akf-ilc-drive-sim PRIVATE
+    AKFILC_DEFAULT_DRIVE_SIM_CONFIG="${CMAKE_INSTALL_FULL_SYSCONFDIR}/akf-ilc/drive-sim.yaml")
+  install(TARGETS akf-ilc-drive-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

@@ -1,0 +1,120 @@
+#pragma once
+// The CANopen master side of the drive protocol: what the controller runs against the axis
+// drives (the simulated ones of akf-ilc-drive-sim, or real CiA 402 drives with the mapping of the
+// README). It brings the nodes up (NMT start, CiA 402 to Operation enabled), homes them, and per
+// loop tick takes the feedback that has arrived (TPDO1), sends the drive commands (RPDO1) and
+// SYNC, watches heartbeats (consumer) and EMCY, and stops the drives safely (quick stop,
+// disable).
+//
+// The per-tick calls (poll, send_commands, send_sync, check_heartbeats) use only fixed-size
+// storage: no allocation, no locks, no blocking (the bus is polled with a zero timeout), so the
+// real-time loop can call them. bring_up() and the other set-up calls may wait.
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <akfilc/can/bus.hpp>
+#include <akfilc/can/canopen.hpp>
+#include <akfilc/can/cia402.hpp>
+
+namespace akfilc::drive {
+
+inline constexpr std::size_t kMaxAxes = 8;
+
+/// Seconds on the steady clock: the time base of every `now` here.
+double monotonic_seconds() noexcept;
+
+struct MasterAxisConfig {
+  std::string name = "X";
+  unsigned node = 1;
+  double position_step = 1e-6;  ///< metres per encoder count
+  double command_step = 1e-5;   ///< drive-command units per count
+};
+
+struct MasterConfig {
+  std::vector<MasterAxisConfig> axes;
+  double heartbeat_timeout = 0.25;  ///< s without a heartbeat before the node counts as lost
+};
+
+/// The latest TPDO1 of one axis.
+struct AxisFeedback {
+  bool fresh = false;       ///< arrived since the last take_feedback()
+  std::int32_t counts = 0;  ///< position actual value
+  double position = 0.0;    ///< counts * position_step [m]
+  std::uint16_t statusword = 0;
+  std::uint64_t received = 0;  ///< TPDO1 frames so far
+};
+
+enum class MasterFault : std::uint8_t { none, heartbeat_lost, emcy, drive_fault, bus_off, boot_up };
+std::string_view to_string(MasterFault f) noexcept;
+
+/// Why the master stopped: which fault, which axis, and the EMCY error code if any.
+struct FaultReport {
+  MasterFault fault = MasterFault::none;
+  int axis = -1;
+  std::uint16_t emcy_code = 0;
+  std::uint8_t emcy_register = 0;
+};
+
+class CanMaster {
+ public:
+  CanMaster(can::Bus& bus, MasterConfig config);
+
+  std::size_t axes() const { return axes_count_; }
+  const MasterAxisConfig& axis_config(std::size_t axis) const { return config_.axes[axis]; }
+
+  // ---- set-up (may wait) ----
+  /// NMT start, then drive every axis to Operation enabled, pumping SYNC every `period` s until
+  /// all report it or `timeout` s pass. Returns false on timeout or fault (see fault()).
+  bool bring_up(double period, double timeout);
+  /// Send the homing edge to every axis (the drives start their next trial); the next SYNC
+  /// reports y(0).
+  void home(double now);
+
+  // ---- per tick (real-time safe) ----
+  /// Reads everything that has arrived, without waiting. `now`: seconds, steady clock.
+  void poll(double now) noexcept;
+  /// Sends RPDO1 (controlword + drive command) per axis; u in drive-command units. Commands
+  /// beyond the int32 range are clamped (and counted).
+  void send_commands(const double* u) noexcept;
+  void send_sync() noexcept;
+  /// Heartbeat consumer: faults a node whose heartbeat is older than the timeout.
+  void check_heartbeats(double now) noexcept;
+  const AxisFeedback& feedback(std::size_t axis) const noexcept { return feedback_[axis]; }
+  /// Clears the fresh flags (call once the tick has used the feedback).
+  void take_feedback() noexcept;
+  bool all_fresh() const noexcept;
+
+  // ---- stopping ----
+  void quick_stop() noexcept;
+  void disable() noexcept;
+  void fault_reset() noexcept;
+
+  const FaultReport& fault() const noexcept { return fault_; }
+  bool faulted() const noexcept { return fault_.fault != MasterFault::none; }
+  void clear_fault() noexcept { fault_ = {}; }
+  std::uint64_t rejected_frames() const noexcept { return decoder_.rejected_total(); }
+  std::uint64_t clamped_commands() const noexcept { return clamped_; }
+  double last_heartbeat(std::size_t axis) const noexcept { return last_heartbeat_[axis]; }
+
+ private:
+  void raise(MasterFault f, int axis, std::uint16_t code = 0, std::uint8_t reg = 0) noexcept;
+  int axis_of(unsigned node) const noexcept;
+
+  can::Bus& bus_;
+  MasterConfig config_;
+  std::size_t axes_count_;
+  std::array<can::cia402::DriveMaster, kMaxAxes> drive_{};
+  std::array<std::uint16_t, kMaxAxes> controlword_{};
+  std::array<AxisFeedback, kMaxAxes> feedback_{};
+  std::array<double, kMaxAxes> last_heartbeat_{};
+  std::array<bool, kMaxAxes> heartbeat_seen_{};
+  can::canopen::Decoder decoder_;
+  FaultReport fault_;
+  std::uint64_t clamped_ = 0;
+  bool running_ = false;  // after bring_up: drive faults and boot-ups are faults
+};
+
+}  // namespace akfilc::drive

@@ -1,0 +1,200 @@
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <time.h>
+
+#include <akfilc/drive/can_master.hpp>
+#include <akfilc/drive/drive_sim.hpp>
+
+namespace akfilc::drive {
+
+namespace co = can::canopen;
+namespace ds = can::cia402;
+
+double monotonic_seconds() noexcept {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+std::string_view to_string(MasterFault f) noexcept {
+  switch (f) {
+    case MasterFault::none:
+      return "none";
+    case MasterFault::heartbeat_lost:
+      return "heartbeat lost";
+    case MasterFault::emcy:
+      return "EMCY";
+    case MasterFault::drive_fault:
+      return "drive fault";
+    case MasterFault::bus_off:
+      return "bus off";
+    case MasterFault::boot_up:
+      return "unexpected boot-up";
+  }
+  return "?";
+}
+
+CanMaster::CanMaster(can::Bus& bus, MasterConfig config)
+    : bus_(bus), config_(std::move(config)), axes_count_(config_.axes.size()) {
+  if (axes_count_ == 0 || axes_count_ > kMaxAxes) {
+    throw std::invalid_argument("CAN master: 1.." + std::to_string(kMaxAxes) + " axes");
+  }
+  for (const auto& a : config_.axes) {
+    if (!co::NodeId::is_valid(a.node))
+      throw std::invalid_argument("CAN master: node id out of 1..127");
+  }
+}
+
+int CanMaster::axis_of(unsigned node) const noexcept {
+  for (std::size_t j = 0; j < axes_count_; ++j) {
+    if (config_.axes[j].node == node) return static_cast<int>(j);
+  }
+  return -1;
+}
+
+void CanMaster::raise(MasterFault f, int axis, std::uint16_t code, std::uint8_t reg) noexcept {
+  if (fault_.fault != MasterFault::none) return;  // the first fault is the reason
+  fault_ = {f, axis, code, reg};
+}
+
+void CanMaster::poll(double now) noexcept {
+  can::Frame frame;
+  while (!bus_.receive(frame, std::chrono::nanoseconds(0))) {
+    const co::DecodeResult r = decoder_.decode(frame);
+    if (!r) continue;  // counted by the decoder; never acted on
+    if (const auto* t = r.get<co::Tpdo1>()) {
+      const int j = axis_of(t->node.value());
+      if (j < 0) continue;
+      AxisFeedback& fb = feedback_[static_cast<std::size_t>(j)];
+      fb.fresh = true;
+      fb.counts = t->position;
+      fb.position = static_cast<double>(t->position) *
+                    config_.axes[static_cast<std::size_t>(j)].position_step;
+      fb.statusword = t->statusword;
+      ++fb.received;
+      if (running_ && (t->statusword & ds::sw::kFault) != 0) raise(MasterFault::drive_fault, j);
+    } else if (const auto* h = r.get<co::Heartbeat>()) {
+      const int j = axis_of(h->node.value());
+      if (j < 0) continue;
+      last_heartbeat_[static_cast<std::size_t>(j)] = now;
+      heartbeat_seen_[static_cast<std::size_t>(j)] = true;
+      if (running_ && h->state == co::NmtState::boot_up) raise(MasterFault::boot_up, j);
+    } else if (const auto* e = r.get<co::Emcy>()) {
+      const int j = axis_of(e->node.value());
+      if (j >= 0 && e->error_code != 0)
+        raise(MasterFault::emcy, j, e->error_code, e->error_register);
+    }
+  }
+  if (bus_.status().state == can::BusState::bus_off) raise(MasterFault::bus_off, -1);
+}
+
+void CanMaster::check_heartbeats(double now) noexcept {
+  for (std::size_t j = 0; j < axes_count_; ++j) {
+    if (now - last_heartbeat_[j] > config_.heartbeat_timeout)
+      raise(MasterFault::heartbeat_lost, static_cast<int>(j));
+  }
+}
+
+void CanMaster::send_commands(const double* u) noexcept {
+  for (std::size_t j = 0; j < axes_count_; ++j) {
+    double c = std::round(u[j] / config_.axes[j].command_step);
+    if (!(c <= 2147483647.0 && c >= -2147483648.0)) {
+      ++clamped_;
+      c = std::isnan(c) ? 0.0 : (c > 0 ? 2147483647.0 : -2147483648.0);
+    }
+    (void)bus_.send(co::encode(co::Rpdo1{co::NodeId(config_.axes[j].node), controlword_[j],
+                                         static_cast<std::int32_t>(c)}));
+  }
+}
+
+void CanMaster::send_sync() noexcept {
+  (void)bus_.send(co::encode(co::Sync{}));
+}
+
+void CanMaster::take_feedback() noexcept {
+  for (std::size_t j = 0; j < axes_count_; ++j) feedback_[j].fresh = false;
+}
+
+bool CanMaster::all_fresh() const noexcept {
+  for (std::size_t j = 0; j < axes_count_; ++j) {
+    if (!feedback_[j].fresh) return false;
+  }
+  return true;
+}
+
+bool CanMaster::bring_up(double period, double timeout) {
+  const double t0 = monotonic_seconds();
+  for (std::size_t j = 0; j < axes_count_; ++j) last_heartbeat_[j] = t0;
+  double last_nmt = -1.0;
+  const double zero[kMaxAxes] = {};
+  const auto nap = std::chrono::duration<double>(period);
+  while (monotonic_seconds() - t0 < timeout) {
+    const double now = monotonic_seconds();
+    poll(now);
+    if (faulted()) return false;
+    // NMT start until every node answers SYNC with TPDO1 (they only do once operational): a
+    // drive that boots after the master, or missed the first command, still comes up.
+    bool all_talking = true;
+    for (std::size_t j = 0; j < axes_count_; ++j)
+      all_talking = all_talking && feedback_[j].received > 0;
+    if (!all_talking && now - last_nmt >= 0.1) {
+      (void)bus_.send(co::encode(co::Nmt{co::NmtCommand::start, std::nullopt}));
+      last_nmt = now;
+    }
+    bool all = true;
+    for (std::size_t j = 0; j < axes_count_; ++j) {
+      const auto st = ds::state_from_statusword(feedback_[j].statusword);
+      const bool enabled = feedback_[j].received > 0 && st == ds::State::operation_enabled;
+      all = all && enabled;
+      controlword_[j] = drive_[j].toward_operation_enabled(feedback_[j].statusword,
+                                                           ds::DriveMaster::FaultPolicy::reset);
+    }
+    if (all) {
+      running_ = true;
+      const double now2 = monotonic_seconds();
+      for (std::size_t j = 0; j < axes_count_; ++j) {
+        if (!heartbeat_seen_[j]) last_heartbeat_[j] = now2;
+      }
+      return true;
+    }
+    send_commands(zero);
+    send_sync();
+    struct timespec ts {};
+    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(nap).count();
+    ts.tv_sec = static_cast<time_t>(ns / 1000000000);
+    ts.tv_nsec = static_cast<long>(ns % 1000000000);
+    nanosleep(&ts, nullptr);
+  }
+  return false;
+}
+
+void CanMaster::home(double now) {
+  (void)now;
+  const double zero[kMaxAxes] = {};
+  for (std::size_t j = 0; j < axes_count_; ++j)
+    controlword_[j] = ds::cw::kEnableOperationCommand | kControlwordHome;
+  send_commands(zero);
+  for (std::size_t j = 0; j < axes_count_; ++j) controlword_[j] = ds::cw::kEnableOperationCommand;
+  take_feedback();
+}
+
+void CanMaster::quick_stop() noexcept {
+  const double zero[kMaxAxes] = {};
+  for (std::size_t j = 0; j < axes_count_; ++j) controlword_[j] = drive_[j].quick_stop();
+  send_commands(zero);
+  running_ = false;
+}
+
+void CanMaster::disable() noexcept {
+  const double zero[kMaxAxes] = {};
+  for (std::size_t j = 0; j < axes_count_; ++j) controlword_[j] = drive_[j].disable_voltage();
+  send_commands(zero);
+  running_ = false;
+}
+
+void CanMaster::fault_reset() noexcept {
+  const double zero[kMaxAxes] = {};
+  for (std::size_t j = 0; j < axes_count_; ++j) controlword_[j] = drive_[j].fault_reset();
+  send_commands(zero);
+}
+
+}  // namespace akfilc::drive

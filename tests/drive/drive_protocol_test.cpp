@@ -1,0 +1,184 @@
+// The drive protocol end to end in one process: the CANopen master and the simulated drives on
+// the in-memory bus (the same code that runs over SocketCAN in the vcan tests).
+#include <atomic>
+#include <fstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "trial_harness.hpp"
+#include <akfilc/can/in_memory_bus.hpp>
+#include <akfilc/config/yaml_reader.hpp>
+
+using namespace akfilc;
+using namespace akfilc::drive;
+
+namespace {
+
+DriveSimFile default_file() {
+  return load_drive_sim_config(std::string(AKFILC_SOURCE_DIR) + "/config/drive-sim.yaml");
+}
+
+// The simulated drives on their own thread, as they would be in their own process.
+class SimThread {
+ public:
+  SimThread(can::InMemoryBus& bus, const DriveSimConfig& cfg) : sim_(cfg), ep_(bus.connect()) {
+    thread_ = std::thread([this] { sim_.run(*ep_, stop_); });
+  }
+  ~SimThread() {
+    stop_ = true;
+    thread_.join();
+  }
+  const DriveSimulator& sim() const { return sim_; }
+
+ private:
+  DriveSimulator sim_;
+  std::unique_ptr<can::InMemoryEndpoint> ep_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+}  // namespace
+
+TEST(DriveProtocol, TrialsOverTheBusEqualTheOfflinePlantBitForBit) {
+  const DriveSimFile file = default_file();
+  can::InMemoryBus bus(1024);
+  auto ep = bus.connect();
+  SimThread drives(bus, file.config);
+  CanMaster master(*ep, test::master_config(file.config, 0.5));
+  ASSERT_TRUE(master.bring_up(0.01, 5.0)) << to_string(master.fault().fault);
+  std::vector<test::TrialCounts> trials;
+  ASSERT_TRUE(test::run_trials(master, 4, 200, 0.0005, 1.0, trials))
+      << to_string(master.fault().fault);
+  for (int i = 0; i < 4; ++i) {
+    for (std::size_t j = 0; j < 2; ++j) {
+      const auto offline =
+          test::offline_trial(file.config.axes[j], file.config.seed, i, static_cast<int>(j), 200);
+      EXPECT_EQ(trials[i][j], offline) << "trial " << i << " axis " << j;
+    }
+  }
+  EXPECT_EQ(master.rejected_frames(), 0U);
+  EXPECT_FALSE(master.faulted());
+}
+
+TEST(DriveProtocol, BringUpReachesOperationEnabledAndQuickStopDisables) {
+  const DriveSimFile file = default_file();
+  can::InMemoryBus bus(1024);
+  auto ep = bus.connect();
+  SimThread drives(bus, file.config);
+  CanMaster master(*ep, test::master_config(file.config, 0.5));
+  ASSERT_TRUE(master.bring_up(0.01, 5.0));
+  for (std::size_t j = 0; j < 2; ++j) {
+    EXPECT_EQ(can::cia402::state_from_statusword(master.feedback(j).statusword),
+              can::cia402::State::operation_enabled);
+  }
+  master.quick_stop();
+  master.send_sync();
+  master.take_feedback();
+  ASSERT_TRUE(test::wait_fresh(master, 1.0));
+  for (std::size_t j = 0; j < 2; ++j) {
+    const auto st = can::cia402::state_from_statusword(master.feedback(j).statusword);
+    EXPECT_NE(st, can::cia402::State::operation_enabled);
+  }
+}
+
+TEST(DriveProtocol, StoppedHeartbeatIsDetectedWithinThreePeriods) {
+  DriveSimFile file = default_file();
+  file.config.faults.heartbeat_stop_after = 0.3;
+  can::InMemoryBus bus(1024);
+  auto ep = bus.connect();
+  SimThread drives(bus, file.config);
+  const double period = file.config.heartbeat_period;
+  CanMaster master(*ep, test::master_config(file.config, 2.5 * period));
+  ASSERT_TRUE(master.bring_up(0.01, 5.0));
+  const double t0 = monotonic_seconds();
+  while (!master.faulted() && monotonic_seconds() - t0 < 3.0) {
+    master.poll(monotonic_seconds());
+    master.check_heartbeats(monotonic_seconds());
+    test::sleep_until(monotonic_seconds() + 0.005);
+  }
+  const double detected = monotonic_seconds();
+  ASSERT_EQ(master.fault().fault, MasterFault::heartbeat_lost);
+  const double last = master.last_heartbeat(static_cast<std::size_t>(master.fault().axis));
+  EXPECT_LE(detected - last, 3 * period)
+      << "detected " << detected - last << " s after the last heartbeat";
+}
+
+TEST(DriveProtocol, EmcySurfacesAsAFaultWithItsErrorCode) {
+  DriveSimFile file = default_file();
+  file.config.faults.emcy_trial = 1;
+  file.config.faults.emcy_sample = 40;
+  file.config.faults.emcy_node = 2;
+  file.config.faults.emcy_code = 0x2310;  // continuous over-current
+  can::InMemoryBus bus(1024);
+  auto ep = bus.connect();
+  SimThread drives(bus, file.config);
+  CanMaster master(*ep, test::master_config(file.config, 0.5));
+  ASSERT_TRUE(master.bring_up(0.01, 5.0));
+  std::vector<test::TrialCounts> trials;
+  EXPECT_FALSE(test::run_trials(master, 3, 100, 0.0005, 1.0, trials));
+  EXPECT_EQ(trials.size(), 1U) << "trial 0 completes, trial 1 faults";
+  EXPECT_EQ(master.fault().fault, MasterFault::emcy);
+  EXPECT_EQ(master.fault().axis, 1);
+  EXPECT_EQ(master.fault().emcy_code, 0x2310);
+}
+
+TEST(DriveProtocol, GlitchedPositionArrivesAsSent) {
+  // The drive reports INT32_MAX at trial 0, sample 50; rejecting it is the controller's job.
+  DriveSimFile file = default_file();
+  file.config.faults.glitch_trial = 0;
+  file.config.faults.glitch_sample = 50;
+  can::InMemoryBus bus(1024);
+  auto ep = bus.connect();
+  SimThread drives(bus, file.config);
+  CanMaster master(*ep, test::master_config(file.config, 0.5));
+  ASSERT_TRUE(master.bring_up(0.01, 5.0));
+  std::vector<test::TrialCounts> trials;
+  ASSERT_TRUE(test::run_trials(master, 1, 100, 0.0005, 1.0, trials));
+  EXPECT_EQ(trials[0][0][50], 2147483647);
+  EXPECT_NE(trials[0][0][49], 2147483647);
+  EXPECT_NE(trials[0][1][50], 2147483647);
+}
+
+TEST(DriveProtocol, DelayedRepliesComeWholeSyncPeriodsLate) {
+  DriveSimFile file = default_file();
+  file.config.faults.delay_syncs = 2;
+  can::InMemoryBus bus(1024);
+  auto ep = bus.connect();
+  SimThread drives(bus, file.config);
+  CanMaster master(*ep, test::master_config(file.config, 0.5));
+  ASSERT_TRUE(master.bring_up(0.01, 5.0));
+  // With a 2-SYNC delay, SYNC #0 of a trial brings no reply within the wait.
+  master.home(monotonic_seconds());
+  master.send_sync();
+  EXPECT_FALSE(test::wait_fresh(master, 0.2));
+}
+
+TEST(DriveSimConfigFile, BadFilesNameTheKey) {
+  const std::string dir = ::testing::TempDir();
+  const auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir + name) << text;
+    return dir + name;
+  };
+  const std::string base =
+      "scenario: paper\naxes:\n  - {name: X, node: 1}\n  - {name: Y, node: 2}\n";
+  EXPECT_NO_THROW(load_drive_sim_config(write("ok.yaml", base)));
+  struct Case {
+    std::string text, key;
+  };
+  for (const Case& c :
+       {Case{"scenario: paper\naxes:\n  - {name: X, node: 1}\n  - {name: Y, node: 1}\n",
+             "axes[1].node"},
+        Case{"scenario: paper\naxes:\n  - {name: Z, node: 1}\n", "axes[0].name"},
+        Case{"scenario: paper\naxes:\n  - {name: X, node: 200}\n", "axes[0].node"},
+        Case{base + "faults: {drop_fraction: 1.5}\n", "faults.drop_fraction"},
+        Case{base + "heartbeat: 1\n", "heartbeat"}}) {
+    try {
+      load_drive_sim_config(write("bad.yaml", c.text));
+      ADD_FAILURE() << "no error for " << c.key;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.key(), c.key) << e.what();
+      EXPECT_GT(e.line(), 0) << e.what();
+    }
+  }
+}
