@@ -151,6 +151,61 @@ std::vector<double> Predictor::rates() const {
   return r;
 }
 
+namespace {
+void put_model(std::vector<double>& out, const ArxModel& m) {
+  double t[kMaxParams];
+  m.to_theta(t);
+  out.insert(out.end(), t, t + m.parameter_count());
+}
+ArxModel get_model(const ArxModel& shape, const double*& in) {
+  ArxModel m = ArxModel::from_theta(shape.na, shape.nb, in);
+  in += shape.parameter_count();
+  return m;
+}
+}  // namespace
+
+// Layout: observations, scored, guarded, weight_sum, current theta, prediction theta, then per
+// parameter: x (2), P (4), hold_pred, trend_pred, j_hold, j_trend, use_trend.
+std::vector<double> Predictor::export_state() const {
+  std::vector<double> out{static_cast<double>(observations_), static_cast<double>(scored_),
+                          static_cast<double>(guarded_), weight_sum_};
+  put_model(out, current_);
+  put_model(out, prediction_);
+  for (int j = 0; j < np_; ++j) {
+    out.insert(out.end(),
+               {x_[j](0), x_[j](1), P_[j](0, 0), P_[j](0, 1), P_[j](1, 0), P_[j](1, 1),
+                hold_pred_(j), trend_pred_(j), j_hold_[j], j_trend_[j], use_trend_[j] ? 1.0 : 0.0});
+  }
+  return out;
+}
+
+void Predictor::import_state(const std::vector<double>& s) {
+  const std::size_t need =
+      4 + 2 * static_cast<std::size_t>(np_) + 11 * static_cast<std::size_t>(np_);
+  if (s.size() != need) {
+    throw std::invalid_argument("predictor state has " + std::to_string(s.size()) +
+                                " values, expected " + std::to_string(need));
+  }
+  const double* in = s.data();
+  observations_ = static_cast<int>(in[0]);
+  scored_ = static_cast<int>(in[1]);
+  guarded_ = static_cast<int>(in[2]);
+  weight_sum_ = in[3];
+  in += 4;
+  current_ = get_model(nominal_, in);
+  prediction_ = get_model(nominal_, in);
+  for (int j = 0; j < np_; ++j) {
+    x_[j] << in[0], in[1];
+    P_[j] << in[2], in[3], in[4], in[5];
+    hold_pred_(j) = in[6];
+    trend_pred_(j) = in[7];
+    j_hold_[j] = in[8];
+    j_trend_[j] = in[9];
+    use_trend_[j] = in[10] != 0.0;
+    in += 11;
+  }
+}
+
 std::string Predictor::describe() const {
   if (kind_ != PredictorKind::automatic) return to_string(kind_);
   std::string names;

@@ -1,4 +1,5 @@
 #include <chrono>
+#include <stdexcept>
 
 #include <akfilc/learning/axis_learner.hpp>
 
@@ -55,6 +56,42 @@ LearnOutcome AxisLearner::apply(const Eigen::VectorXd& e_i, const ArxModel& curr
   out.contraction = contraction_factor(next, cfg_.weights, static_cast<int>(e_i.size()),
                                        cfg_.contraction_iterations);
   return out;
+}
+
+}  // namespace akfilc
+
+namespace akfilc {
+
+std::vector<std::pair<std::string, std::vector<double>>> AxisLearner::export_state() const {
+  std::vector<double> prior(static_cast<std::size_t>(prior_.parameter_count()));
+  prior_.to_theta(prior.data());
+  return {{"input", std::vector<double>(u_.data(), u_.data() + u_.size())},
+          {"prior", prior},
+          {"predictor", predictor_.export_state()},
+          {"guard", guard_.export_state()}};
+}
+
+void AxisLearner::import_state(
+    const std::vector<std::pair<std::string, std::vector<double>>>& state) {
+  const auto find = [&](const std::string& key) -> const std::vector<double>& {
+    for (const auto& [k, v] : state) {
+      if (k == key) return v;
+    }
+    throw std::invalid_argument("learner state has no '" + key + "'");
+  };
+  const auto& input = find("input");
+  if (static_cast<Eigen::Index>(input.size()) != u_.size()) {
+    throw std::invalid_argument("stored input has " + std::to_string(input.size()) +
+                                " samples, N is " + std::to_string(u_.size()));
+  }
+  const auto& prior = find("prior");
+  if (static_cast<int>(prior.size()) != nominal_.parameter_count()) {
+    throw std::invalid_argument("stored prior model has other orders");
+  }
+  predictor_.import_state(find("predictor"));
+  guard_.import_state(find("guard"));
+  u_ = Eigen::Map<const Eigen::VectorXd>(input.data(), static_cast<Eigen::Index>(input.size()));
+  prior_ = ArxModel::from_theta(nominal_.na, nominal_.nb, prior.data());
 }
 
 }  // namespace akfilc

@@ -2,6 +2,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 #include <Eigen/Eigenvalues>
 
@@ -52,6 +53,16 @@ ErrorStats error_stats(const Eigen::VectorXd& e) {
   s.rms = s.norm / std::sqrt(static_cast<double>(e.size()));
   s.max_abs = e.cwiseAbs().maxCoeff();
   return s;
+}
+
+void DivergenceGuard::import_state(const std::vector<double>& s) {
+  if (s.size() != 5) throw std::invalid_argument("divergence guard state must have 5 values");
+  previous_ = s[0];
+  minimum_ = s[1];
+  streak_ = s[2];
+  monotonic_ = s[3] != 0.0;
+  tripped_ = s[4] != 0.0;
+  reason_ = tripped_ ? "diverged before the restart" : "";
 }
 
 bool DivergenceGuard::observe(double norm) {

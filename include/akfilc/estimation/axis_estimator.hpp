@@ -29,6 +29,9 @@ class AxisEstimator {
   TrialEstimate estimate() const;
   const ParameterFilter& parameter_filter() const { return parameters_; }
   const StateFilter& state_filter() const { return state_; }
+  /// For restoring persisted state (read_state, set_covariances).
+  ParameterFilter& parameter_filter() { return parameters_; }
+  StateFilter& state_filter() { return state_; }
 
  private:
   double x0_;

@@ -137,6 +137,22 @@ class ArxParameterFilter {
     return updated;
   }
 
+  /// Size of the raw state: theta, P (column-major), Qth, Reps.
+  static constexpr int state_size() { return NP + NP * NP + NP + 1; }
+  /// Writes the raw state to out[0..state_size()) (no allocation: for the real-time loop).
+  void write_state(double* out) const {
+    Eigen::Map<Vec>{out} = theta_;
+    Eigen::Map<Mat>{out + NP} = P_;
+    Eigen::Map<Vec>{out + NP + NP* NP} = qth_;
+    out[state_size() - 1] = reps_;
+  }
+  void read_state(const double* in) {
+    theta_ = Eigen::Map<const Vec>(in);
+    P_ = Eigen::Map<const Mat>(in + NP);
+    qth_ = Eigen::Map<const Vec>(in + NP + NP * NP);
+    reps_ = in[state_size() - 1];
+  }
+
   const Vec& theta() const { return theta_; }
   const Mat& covariance() const { return P_; }
   const Vec& qth() const { return qth_; }
@@ -212,6 +228,17 @@ class ParameterFilter {
                       impl_);
   }
   int parameter_count() const { return na_ + nb_ + 1; }
+  /// The raw state (theta, P, Qth, Reps) for persistence and for the loop's trial-start
+  /// snapshot: write_state/read_state do not allocate; out must hold state_size() doubles.
+  int state_size() const {
+    return std::visit([](const auto& f) { return f.state_size(); }, impl_);
+  }
+  void write_state(double* out) const {
+    std::visit([&](const auto& f) { f.write_state(out); }, impl_);
+  }
+  void read_state(const double* in) {
+    std::visit([&](auto& f) { f.read_state(in); }, impl_);
+  }
   Eigen::VectorXd theta_vector() const;
   Eigen::MatrixXd covariance_matrix() const;
   Eigen::VectorXd qth_vector() const;

@@ -76,6 +76,11 @@ class Predictor {
   int guarded() const { return guarded_; }
   int observations() const { return observations_; }
 
+  /// Everything the predictor has learned, as numbers (for persistence); import_state throws
+  /// std::invalid_argument when the size does not fit this predictor's orders.
+  std::vector<double> export_state() const;
+  void import_state(const std::vector<double>& state);
+
  private:
   Eigen::VectorXd physical(const ArxModel& m) const;
   ArxModel from_physical(const Eigen::VectorXd& p) const;

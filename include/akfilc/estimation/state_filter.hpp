@@ -45,6 +45,11 @@ class StateFilter {
   double output() const { return x_(0) + offset_; }
   double qx() const { return qx_; }
   double rx() const { return rx_; }
+  /// The adapted covariances carry over from trial to trial (and across restarts).
+  void set_covariances(double qx, double rx) {
+    qx_ = qx;
+    rx_ = rx;
+  }
   double gain() const { return gain_; }
 
  private:

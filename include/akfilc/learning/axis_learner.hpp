@@ -5,6 +5,8 @@
 
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -57,6 +59,13 @@ class AxisLearner {
   const ArxModel& prior() const { return prior_; }
   const Predictor& predictor() const { return predictor_; }
   bool diverged() const { return guard_.tripped(); }
+
+  /// The learner's state as named arrays of numbers (for persistence): "input", "prior",
+  /// "predictor", "guard". restore() throws std::invalid_argument for arrays that do not fit.
+  std::vector<std::pair<std::string, std::vector<double>>> export_state() const;
+  void import_state(const std::vector<std::pair<std::string, std::vector<double>>>& state);
+  /// Replaces the next input (e.g. restored, or kept when a trial is not learned from).
+  void set_input(const Eigen::VectorXd& u) { u_ = u; }
 
  private:
   LearnOutcome apply(const Eigen::VectorXd& e_i, const ArxModel& current, const ArxModel& next,

@@ -19,6 +19,7 @@
 //       above the smallest error seen so far (a divergence that starts from a converged run).
 
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -61,6 +62,11 @@ class DivergenceGuard {
   const std::string& reason() const { return reason_; }
   /// ||e_i|| < ||e_{i-1}|| for the latest trial (true for the first one).
   bool monotonic() const { return monotonic_; }
+  /// previous, minimum, streak, monotonic, tripped (the idle error comes from the config).
+  std::vector<double> export_state() const {
+    return {previous_, minimum_, streak_, monotonic_ ? 1.0 : 0.0, tripped_ ? 1.0 : 0.0};
+  }
+  void import_state(const std::vector<double>& s);
 
  private:
   DivergenceConfig cfg_;
