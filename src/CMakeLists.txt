@@ -25,6 +25,7 @@ target_include_directories(akfilc_core PUBLIC
 target_link_libraries(akfilc_core PUBLIC Eigen3::Eigen PRIVATE akfilc_warnings)
 
 add_subdirectory(config)
+add_subdirectory(persistence)
 add_subdirectory(experiment)
 if(AKFILC_BUILD_CAN AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/can/CMakeLists.txt)
   add_subdirectory(can)
