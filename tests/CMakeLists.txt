@@ -1,5 +1,6 @@
 include(GoogleTest)
 add_subdirectory(unit)
+add_subdirectory(persistence)
 if(AKFILC_BUILD_CAN AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/can/CMakeLists.txt)
   add_subdirectory(can)
 endif()
