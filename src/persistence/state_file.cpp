@@ -451,8 +451,13 @@ void save_state(const std::string& state_dir, const LearningState& state) {
                      " to '" + state_path(state_dir) + "'; this build writes version " +
                      std::to_string(kStateFormatVersion));
   }
-  const std::vector<std::uint8_t> bytes = serialize_state(state);
   const std::string path = state_path(state_dir);
+  std::vector<std::uint8_t> bytes;
+  try {
+    bytes = serialize_state(state);
+  } catch (const StateError& e) {
+    throw StateError(std::string(e.what()) + "; not written to '" + path + "'");
+  }
   const std::string dir = state_dir.empty() ? "." : state_dir;  // as state_path resolves it
   // One temporary name per process, so two threads must not interleave on it.
   const std::lock_guard lock(save_mutex());

@@ -281,6 +281,15 @@ TEST_F(StateFileTest, TrailingBytesAreRefused) {
   EXPECT_NE(r.message.find("wrong length"), std::string::npos) << r.message;
 }
 
+TEST_F(StateFileTest, ForeignFileIsRefusedAsNotAStateFile) {
+  fs::create_directories(dir_);
+  const std::string text = "x: 1\n";  // e.g. a config file copied to the wrong place
+  write_bytes(state_path(dir_), reinterpret_cast<const std::uint8_t*>(text.data()), text.size());
+  const LoadResult r = load_state(dir_, kHash);
+  ASSERT_EQ(r.status, LoadStatus::refused);
+  EXPECT_NE(r.message.find("not an akf-ilc state file"), std::string::npos) << r.message;
+}
+
 TEST_F(StateFileTest, NewerFormatVersionIsRefusedSayingWhichVersions) {
   fs::create_directories(dir_);
   LearningState s = small_state();
@@ -382,7 +391,12 @@ TEST_F(StateFileTest, DuplicateNamesAreRefusedBothWays) {
   EXPECT_THROW(serialize_state(s), StateError);
   s = small_state();
   s.axes[1].name = "x";
-  EXPECT_THROW(save_state(dir_, s), StateError);
+  try {
+    save_state(dir_, s);
+    FAIL() << "duplicate axis names must not be written";
+  } catch (const StateError& e) {
+    EXPECT_NE(std::string(e.what()).find(state_path(dir_)), std::string::npos) << e.what();
+  }
 
   // A file with a duplicate key (key "e" renamed to "u", checksum fixed) is refused.
   Bytes b = serialize_state(small_state());
