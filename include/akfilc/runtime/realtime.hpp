@@ -1,0 +1,48 @@
+#pragma once
+// Real-time set-up of the calling thread and an absolute-time periodic clock
+// (LinuxCNC / IgH EtherCAT style: clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME) on a schedule
+// that never drifts, SCHED_FIFO, mlockall, a pre-faulted stack).
+
+#include <cstdint>
+#include <time.h>
+
+namespace akfilc::runtime {
+
+struct RealtimeRequest {
+  int priority = 80;  ///< SCHED_FIFO priority; 0: leave the scheduling policy alone
+  int cpu = -1;       ///< pin to this CPU; -1: any
+  bool lock_memory = true;
+};
+
+/// What was granted; errno values of what was refused (0: granted or not asked).
+struct RealtimeResult {
+  bool fifo = false;
+  int fifo_errno = 0;
+  bool memory_locked = false;
+  int mlock_errno = 0;
+  bool pinned = false;
+  int affinity_errno = 0;
+};
+
+/// Applies the request to the calling thread (and mlockall to the process), and touches
+/// `stack_bytes` of stack so that the loop never page-faults on it. Never fails: what is refused
+/// is reported, and the thread runs as an ordinary one.
+RealtimeResult apply_realtime(const RealtimeRequest& request,
+                              std::size_t stack_bytes = 256 * 1024) noexcept;
+
+inline std::int64_t to_ns(const timespec& t) noexcept {
+  return static_cast<std::int64_t>(t.tv_sec) * 1000000000LL + t.tv_nsec;
+}
+inline timespec from_ns(std::int64_t ns) noexcept {
+  return timespec{static_cast<time_t>(ns / 1000000000LL), static_cast<long>(ns % 1000000000LL)};
+}
+inline std::int64_t monotonic_ns() noexcept {
+  timespec t{};
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return to_ns(t);
+}
+
+/// Sleeps until the absolute CLOCK_MONOTONIC time `deadline_ns` (EINTR is retried).
+void sleep_until_ns(std::int64_t deadline_ns) noexcept;
+
+}  // namespace akfilc::runtime

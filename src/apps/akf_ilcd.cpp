@@ -1,0 +1,368 @@
+// akf-ilcd: the AKF-ILC motion-controller daemon. See README.md and docs/configuration.md.
+//
+//   akf-ilcd [CONFIG.yaml] [--check-config] [--trials N] [--state-dir DIR] [--reset-learning]
+//            [--out DIR]
+//
+// Exit status: 0 finished or stopped by SIGTERM/SIGINT; 2 bad configuration, command line or
+// refused state file; 3 stopped in Fault; 1 anything else.
+
+#include <cerrno>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <getopt.h>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <signal.h>
+#include <sstream>
+#include <thread>
+#include <unistd.h>
+
+#include <spdlog/async.h>
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <akfilc/can/in_memory_bus.hpp>
+#include <akfilc/can/socketcan_bus.hpp>
+#include <akfilc/config/yaml_reader.hpp>
+#include <akfilc/daemon/config.hpp>
+#include <akfilc/daemon/controller.hpp>
+#include <akfilc/drive/drive_sim.hpp>
+
+#ifndef AKFILC_DEFAULT_CONFIG
+#define AKFILC_DEFAULT_CONFIG "/etc/akf-ilc/akf-ilcd.yaml"
+#endif
+
+namespace fs = std::filesystem;
+using namespace akfilc;
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: akf-ilcd [CONFIG.yaml] [--check-config] [--trials N] [--state-dir DIR]\n"
+    "                [--reset-learning] [--out DIR]\n"
+    "  --check-config    validate the configuration and exit (0 valid, 2 not)\n"
+    "  --trials N        number of trials (0: until stopped), overrides trial.trials\n"
+    "  --state-dir DIR   where the learned state lives, overrides state_dir\n"
+    "  --reset-learning  start fresh; an existing state file is kept aside, not deleted\n"
+    "  --out DIR         write trials.csv and traces.csv (for tools/plot-experiment) there\n";
+
+[[noreturn]] void usage_error(const std::string& what) {
+  std::cerr << "akf-ilcd: " << what << "\n" << kUsage;
+  std::exit(2);
+}
+
+std::shared_ptr<spdlog::logger> make_logger(const std::string& level) {
+  spdlog::init_thread_pool(8192, 1);
+  auto sink = std::make_shared<spdlog::sinks::stderr_sink_mt>();
+  auto log = std::make_shared<spdlog::async_logger>("akf-ilcd", sink, spdlog::thread_pool(),
+                                                    spdlog::async_overflow_policy::overrun_oldest);
+  // journald stamps each line itself; on a terminal the time is worth having.
+  log->set_pattern(std::getenv("JOURNAL_STREAM") != nullptr ? "%l: %v" : "%H:%M:%S.%e %l: %v");
+  log->set_level(spdlog::level::from_str(level));
+  spdlog::set_default_logger(log);
+  return log;
+}
+
+std::string fmt_mae(const daemon::TrialReport& r, const daemon::DaemonConfig& c) {
+  std::ostringstream s;
+  for (std::size_t j = 0; j < r.mae.size(); ++j) {
+    s << "  " << c.axes[j].name << " " << std::scientific << std::setprecision(2) << r.mae[j];
+  }
+  return s.str();
+}
+
+void log_event(const daemon::Event& e, const daemon::DaemonConfig& c) {
+  using T = daemon::Event::Type;
+  switch (e.type) {
+    case T::state:
+      // Every trial passes Homing, Running and Learning: those are debug detail; the rest is news.
+      if (e.state == daemon::Lifecycle::homing || e.state == daemon::Lifecycle::running ||
+          e.state == daemon::Lifecycle::learning) {
+        spdlog::debug("state {} (trial {})", daemon::to_string(e.state), e.trial);
+      } else {
+        spdlog::info("state {} (trial {})", daemon::to_string(e.state), e.trial);
+      }
+      break;
+    case T::fault: {
+      const std::string axis = e.axis >= 0 && static_cast<std::size_t>(e.axis) < c.axes.size()
+                                   ? " on axis " + c.axes[static_cast<std::size_t>(e.axis)].name
+                                   : "";
+      if (e.reason == daemon::FaultReason::emcy) {
+        spdlog::error(
+            "FAULT in trial {}: {}{} (error code 0x{:04X}); drives quick-stopped and disabled",
+            e.trial, daemon::to_string(e.reason), axis, e.code);
+      } else if (e.reason == daemon::FaultReason::following_error) {
+        spdlog::error("FAULT in trial {}: {}{} ({:.4f} m); drives quick-stopped and disabled",
+                      e.trial, daemon::to_string(e.reason), axis, e.value);
+      } else {
+        spdlog::error("FAULT in trial {}: {}{}; drives quick-stopped and disabled", e.trial,
+                      daemon::to_string(e.reason), axis);
+      }
+      break;
+    }
+    case T::realtime:
+      if (e.rt.fifo) {
+        spdlog::info("loop thread: SCHED_FIFO priority {}", c.realtime.priority);
+      } else if (c.realtime.priority > 0) {
+        spdlog::warn(
+            "loop thread: SCHED_FIFO priority {} REFUSED ({}): it runs as an ordinary thread and "
+            "its "
+            "timing is not guaranteed (grant CAP_SYS_NICE or LimitRTPRIO)",
+            c.realtime.priority, std::strerror(e.rt.fifo_errno));
+      }
+      if (c.realtime.lock_memory && !e.rt.memory_locked) {
+        spdlog::warn("mlockall refused ({}): memory may be paged out",
+                     std::strerror(e.rt.mlock_errno));
+      }
+      if (c.realtime.cpu >= 0 && !e.rt.pinned) {
+        spdlog::warn("CPU affinity {} refused ({})", c.realtime.cpu,
+                     std::strerror(e.rt.affinity_errno));
+      }
+      break;
+    case T::learning_late:
+      spdlog::warn("learning is late for trial {}: the axes wait at home", e.trial);
+      break;
+    case T::trial_rejected:
+      spdlog::warn("trial {} had too many missing or rejected samples: not learned from", e.trial);
+      break;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  enum : int { kCheck = 1000, kTrials, kStateDir, kReset, kOut, kHelp };
+  static const option options[] = {{"check-config", no_argument, nullptr, kCheck},
+                                   {"trials", required_argument, nullptr, kTrials},
+                                   {"state-dir", required_argument, nullptr, kStateDir},
+                                   {"reset-learning", no_argument, nullptr, kReset},
+                                   {"out", required_argument, nullptr, kOut},
+                                   {"help", no_argument, nullptr, kHelp},
+                                   {nullptr, 0, nullptr, 0}};
+  bool check_only = false;
+  bool reset = false;
+  long trials = -1;
+  std::string state_dir;
+  std::string out_dir;
+  opterr = 0;
+  int c = 0;
+  while ((c = getopt_long(argc, argv, "", options, nullptr)) != -1) {
+    switch (c) {
+      case kCheck:
+        check_only = true;
+        break;
+      case kTrials: {
+        char* end = nullptr;
+        trials = std::strtol(optarg, &end, 10);
+        if (end == optarg || *end != '\0' || trials < 0 || trials > 100000000) {
+          usage_error(std::string("--trials: expected a whole number >= 0, got '") + optarg + "'");
+        }
+        break;
+      }
+      case kStateDir:
+        state_dir = optarg;
+        break;
+      case kReset:
+        reset = true;
+        break;
+      case kOut:
+        out_dir = optarg;
+        break;
+      case kHelp:
+        std::cout << kUsage;
+        return 0;
+      default:
+        usage_error(std::string("unknown or incomplete option '") + argv[optind - 1] + "'");
+    }
+  }
+  if (argc - optind > 1) usage_error("expected at most one configuration file");
+  const std::string path = optind < argc ? argv[optind] : AKFILC_DEFAULT_CONFIG;
+
+  daemon::DaemonConfig cfg;
+  try {
+    cfg = daemon::load_daemon_config(path);
+  } catch (const ConfigError& e) {
+    std::cerr << "akf-ilcd: " << e.what() << "\n";
+    return 2;
+  } catch (const ReferenceError& e) {
+    std::cerr << "akf-ilcd: " << e.what() << "\n";
+    return 2;
+  }
+  if (trials >= 0) cfg.trial.trials = static_cast<int>(trials);
+  if (!state_dir.empty()) cfg.state_dir = state_dir;
+  if (check_only) {
+    std::cout << path << ": OK (" << cfg.axes.size() << " axes, "
+              << (cfg.bus.backend == daemon::BusBackend::simulated
+                      ? "simulated drives"
+                      : "SocketCAN " + cfg.bus.interface)
+              << ", N = " << cfg.trial.samples << ", period " << cfg.trial.period << " s)\n";
+    return 0;
+  }
+
+  // Signals are taken by the main thread alone (sigtimedwait); every thread inherits the mask.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  auto log = make_logger(cfg.logging.level);
+  spdlog::info("akf-ilcd {} on {}: {} axes, N = {}, {} Hz, config {}", AKFILC_VERSION,
+               cfg.machine_id, cfg.axes.size(), cfg.trial.samples, 1.0 / cfg.trial.period, path);
+
+  // The learned state: resume, start fresh, or refuse.
+  const std::uint64_t hash = daemon::learning_hash(cfg);
+  persistence::LoadResult loaded = persistence::load_state(cfg.state_dir, hash);
+  const std::string state_file = persistence::state_path(cfg.state_dir);
+  if (loaded.status != persistence::LoadStatus::absent && reset) {
+    const std::string aside = state_file + ".reset-" + std::to_string(std::time(nullptr));
+    std::error_code ec;
+    fs::rename(state_file, aside, ec);
+    if (ec) {
+      spdlog::error("--reset-learning: cannot move {} aside: {}", state_file, ec.message());
+      spdlog::shutdown();
+      return 1;
+    }
+    spdlog::warn("--reset-learning: starting fresh; the previous state is kept as {}", aside);
+    loaded.status = persistence::LoadStatus::absent;
+  }
+  if (loaded.status == persistence::LoadStatus::refused) {
+    spdlog::error("{}", loaded.message);
+    spdlog::error(
+        "refusing to start: the file is kept as it is; run with --reset-learning to start fresh");
+    spdlog::shutdown();
+    return 2;
+  }
+  const persistence::LearningState* restored = nullptr;
+  if (loaded.status == persistence::LoadStatus::loaded) {
+    restored = &loaded.state;
+    spdlog::info("resuming from {} at trial {}", state_file, loaded.state.next_trial);
+  } else {
+    spdlog::info("no learned state in {}: starting at trial 0", cfg.state_dir);
+  }
+
+  int exit_code = 0;
+  try {
+    // The bus: in-process simulated drives, or SocketCAN.
+    std::unique_ptr<can::InMemoryBus> memory_bus;
+    std::unique_ptr<can::Bus> bus;
+    std::unique_ptr<can::Bus> sim_endpoint;
+    std::atomic<bool> sim_stop{false};
+    std::thread sim_thread;
+    std::unique_ptr<drive::DriveSimulator> sim;
+    if (cfg.bus.backend == daemon::BusBackend::simulated) {
+      memory_bus = std::make_unique<can::InMemoryBus>(1024);
+      bus = memory_bus->connect();
+      sim_endpoint = memory_bus->connect();
+      drive::DriveSimConfig sc = cfg.bus.simulation;
+      sc.first_trial = static_cast<int>(restored != nullptr ? restored->next_trial : 0);
+      sim = std::make_unique<drive::DriveSimulator>(sc);
+      sim_thread = std::thread([&] { sim->run(*sim_endpoint, sim_stop); });
+      spdlog::info("bus: in-process simulated drives (first trial {})", sc.first_trial);
+    } else {
+      can::SocketCanOptions o;
+      o.interface = cfg.bus.interface;
+      for (const auto& a : cfg.axes) {
+        o.filters.push_back(can::Filter::exact(0x180 + a.node));
+        o.filters.push_back(can::Filter::exact(0x700 + a.node));
+        o.filters.push_back(can::Filter::exact(0x080 + a.node));
+      }
+      bus = std::make_unique<can::SocketCanBus>(o);
+      spdlog::info("bus: SocketCAN {}", cfg.bus.interface);
+    }
+
+    daemon::Controller ctl(cfg, *bus, restored);
+    ctl.start();
+    bool stopping = false;
+    std::vector<daemon::TrialReport> reports;
+    const auto drain = [&] {
+      daemon::Event e;
+      while (ctl.pop_event(e)) log_event(e, cfg);
+      daemon::TrialReport r;
+      while (ctl.pop_report(r)) {
+        spdlog::info("trial {:4d}{}  overruns {}  solve {:.3f} ms  {}{}", r.trial, fmt_mae(r, cfg),
+                     r.overruns, r.solve_ms, r.predictor.empty() ? "" : r.predictor.front(),
+                     r.learned ? "" : "  (not learned)");
+        reports.push_back(r);
+      }
+      std::string err;
+      while (ctl.pop_persist_error(err))
+        spdlog::error("persisting the learned state failed: {}", err);
+    };
+    const timespec wait{0, 100000000};
+    while (!ctl.done()) {
+      siginfo_t info{};
+      const int sig = sigtimedwait(&signals, &info, &wait);
+      if (sig == SIGTERM || sig == SIGINT) {
+        if (!stopping) {
+          stopping = true;
+          spdlog::warn("{}: stopping after this sample (a second signal exits at once)",
+                       strsignal(sig));
+          ctl.request_stop();
+        } else {
+          spdlog::error("second signal: exiting now");
+          spdlog::shutdown();
+          std::_Exit(1);
+        }
+      }
+      drain();
+    }
+    ctl.join();
+    drain();
+    const daemon::Lifecycle final_state = ctl.state();
+    if (final_state == daemon::Lifecycle::fault) exit_code = 3;
+
+    const auto& st = ctl.stats();
+    const double cycles = static_cast<double>(std::max<std::uint64_t>(1, st.cycles.load()));
+    spdlog::info("summary: {} trials reported, state {}, next trial {}", reports.size(),
+                 daemon::to_string(final_state), ctl.next_trial());
+    if (!reports.empty()) spdlog::info("summary: final MAE{}", fmt_mae(reports.back(), cfg));
+    spdlog::info(
+        "summary: loop {} cycles, wake-up latency p50 {:.0f} us p99 {:.0f} us max {:.0f} us, exec "
+        "avg {:.1f} us "
+        "max {:.1f} us, overruns {}, missing feedback {}, rejected samples {}, saturations {}, "
+        "ticks waiting for "
+        "learning {}",
+        st.cycles.load(), st.wakeup.quantile_us(0.5), st.wakeup.quantile_us(0.99),
+        st.wakeup.max_ns() / 1e3, st.exec_sum_ns.load() / cycles / 1e3, st.exec_max_ns.load() / 1e3,
+        st.overruns.load(), st.missing_feedback.load(), st.rejected_samples.load(),
+        st.saturations.load(), st.late_inputs.load());
+
+    if (!out_dir.empty()) {
+      fs::create_directories(out_dir);
+      std::ofstream t(fs::path(out_dir) / "trials.csv");
+      t << "trial,method,axis,mae,learned,overruns,solve_ms,predictor\n" << std::setprecision(10);
+      for (const auto& r : reports) {
+        for (std::size_t j = 0; j < r.mae.size(); ++j) {
+          t << r.trial << ",akf-ilcd," << cfg.axes[j].name << ',' << r.mae[j] << ','
+            << (r.learned ? 1 : 0) << ',' << r.overruns << ',' << r.solve_ms << ','
+            << (j < r.predictor.size() ? r.predictor[j] : "") << '\n';
+        }
+      }
+      std::ofstream tr(fs::path(out_dir) / "traces.csv");
+      tr << "method,axis,k,r,y,y_true,y_filtered,u\n" << std::setprecision(10);
+      const auto traces = ctl.last_traces();
+      for (std::size_t j = 0; j < traces.size(); ++j) {
+        const auto& x = traces[j];
+        for (Eigen::Index k = 0; k < x.y.size(); ++k) {
+          // The true position is unknown to the controller: the measured one stands in for it.
+          tr << "akf-ilcd," << cfg.axes[j].name << ',' << k << ',' << x.r(k) << ',' << x.y(k) << ','
+             << x.y(k) << ',' << x.yf(k) << ',';
+          if (k < x.u.size()) tr << x.u(k);
+          tr << '\n';
+        }
+      }
+      spdlog::info("wrote {}/trials.csv and traces.csv", out_dir);
+    }
+    sim_stop = true;
+    if (sim_thread.joinable()) sim_thread.join();
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    exit_code = 1;
+  }
+  spdlog::shutdown();
+  return exit_code;
+}

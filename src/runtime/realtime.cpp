@@ -1,0 +1,53 @@
+#include <cerrno>
+#include <cstring>
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+
+#include <akfilc/runtime/realtime.hpp>
+
+namespace akfilc::runtime {
+
+namespace {
+// Touch the stack once so its pages are resident (and, after mlockall, locked) before the loop.
+__attribute__((noinline)) void prefault_stack(std::size_t bytes) noexcept {
+  volatile unsigned char* buf = static_cast<volatile unsigned char*>(__builtin_alloca(bytes));
+  for (std::size_t i = 0; i < bytes; i += 4096) buf[i] = 0;
+}
+}  // namespace
+
+RealtimeResult apply_realtime(const RealtimeRequest& r, std::size_t stack_bytes) noexcept {
+  RealtimeResult out;
+  if (r.lock_memory) {
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+      out.memory_locked = true;
+    } else {
+      out.mlock_errno = errno;
+    }
+  }
+  if (r.cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(r.cpu, &set);
+    const int rc = pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
+    out.pinned = rc == 0;
+    out.affinity_errno = rc;
+  }
+  if (r.priority > 0) {
+    sched_param p{};
+    p.sched_priority = r.priority;
+    const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p);
+    out.fifo = rc == 0;
+    out.fifo_errno = rc;
+  }
+  prefault_stack(stack_bytes);
+  return out;
+}
+
+void sleep_until_ns(std::int64_t deadline_ns) noexcept {
+  const timespec t = from_ns(deadline_ns);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) == EINTR) {
+  }
+}
+
+}  // namespace akfilc::runtime
