@@ -1,0 +1,100 @@
+#pragma once
+// The daemon's configuration (akf-ilcd, one YAML file): the machine and the run. Loaded with
+// strict validation: unknown keys, wrong types, out-of-range values and inconsistent settings
+// are ConfigErrors naming the file, line and key (exit status 2 in akf-ilcd).
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <akfilc/drive/drive_sim.hpp>
+#include <akfilc/estimation/parameter_filter.hpp>
+#include <akfilc/estimation/predictor.hpp>
+#include <akfilc/estimation/state_filter.hpp>
+#include <akfilc/experiment/scenario.hpp>
+#include <akfilc/learning/diagnostics.hpp>
+#include <akfilc/learning/solver.hpp>
+#include <akfilc/lifted/arx_model.hpp>
+#include <akfilc/reference/reference.hpp>
+
+namespace akfilc::daemon {
+
+struct AxisConfig {
+  std::string name = "X";
+  unsigned node = 1;                 ///< CANopen node id, unique
+  double position_step = 1e-6;       ///< metres per encoder count
+  double command_step = 1e-5;        ///< drive-command units per count
+  double u_max = 1e3;                ///< input saturation |u| <= u_max (clamped and counted)
+  double following_error_max = 0.3;  ///< |r - y| above this: quick stop, Fault [m]
+  double max_step = 0.01;            ///< a position change beyond this in one sample is impossible [m]
+  double x0 = 0.0;                   ///< homed position [m]
+  ArxModel nominal;                  ///< the controller's model (orders na, nb and coefficients)
+};
+
+enum class BusBackend { socketcan, simulated };
+
+struct BusConfig {
+  BusBackend backend = BusBackend::simulated;
+  std::string interface = "can0";  ///< socketcan only
+  double heartbeat_timeout = 0.25;  ///< s without a heartbeat: the drive is lost
+  double bring_up_timeout = 5.0;    ///< s to reach Operation enabled
+  /// simulated only: the in-process drives (plants from a scenario, the daemon's node ids and
+  /// scales, faults); built by the loader so that the daemon can start them directly.
+  drive::DriveSimConfig simulation;
+};
+
+struct TrialConfig {
+  int samples = 200;         ///< N
+  double period = 0.01;      ///< Ts [s] (100 Hz); down to 1 ms
+  std::string reference_name = "paper";  ///< "paper" or the CSV file
+  Reference reference;       ///< (N + 1) x axes
+  int trials = 50;           ///< 0: run until stopped
+  double max_bad_fraction = 0.05;  ///< a trial with more rejected/missing samples is not learned
+  double learning_timeout = 1.0;   ///< s the loop waits at home for the next input before counting it late
+};
+
+struct LearningConfig {
+  Weights weights;
+  SolverKind solver = SolverKind::riccati;
+  PredictorKind predictor = PredictorKind::automatic;
+  ErrorSource error_source = ErrorSource::measured;
+  double min_update_fraction = 0.25;
+  ParameterFilterConfig filter;
+  StateFilterConfig state_filter;
+  PredictorConfig predictor_config;
+  DivergenceConfig divergence;
+};
+
+struct RealtimeConfig {
+  int priority = 80;        ///< SCHED_FIFO priority where permitted (1..99)
+  int cpu = -1;             ///< CPU affinity of the loop thread; -1: any
+  bool lock_memory = true;  ///< mlockall(MCL_CURRENT | MCL_FUTURE)
+};
+
+struct LoggingConfig {
+  std::string level = "info";  ///< trace, debug, info, warn, error
+};
+
+struct DaemonConfig {
+  std::string file;                  ///< where it was loaded from
+  std::string machine_id = "gantry-1";
+  std::vector<AxisConfig> axes;
+  BusConfig bus;
+  TrialConfig trial;
+  LearningConfig learning;
+  RealtimeConfig realtime;
+  std::string state_dir = "/var/lib/akf-ilc";
+  LoggingConfig logging;
+};
+
+/// Loads and validates. Throws ConfigError (file, line, key) for every problem, ReferenceError
+/// for a bad reference CSV.
+DaemonConfig load_daemon_config(const std::string& path);
+
+/// A hash of everything that the learned state depends on (axes, orders, nominal models,
+/// scales, N, period, the reference samples, the learning settings); not of what can change
+/// between runs without invalidating it (trial count, state directory, logging, real time,
+/// bus interface names, machine id).
+std::uint64_t learning_hash(const DaemonConfig& config);
+
+}  // namespace akfilc::daemon
