@@ -16,6 +16,7 @@
 
 #include <akfilc/config/yaml_reader.hpp>
 #include <akfilc/daemon/config.hpp>
+#include <akfilc/drive/can_master.hpp>
 
 namespace akfilc::daemon {
 
@@ -426,6 +427,12 @@ DaemonConfig load_daemon_config(const std::string& path) {
   if (root.has("axes")) {
     axis_maps = root.list("axes");
     if (axis_maps.empty()) root.fail("axes", "expected a list of at least one axis");
+    if (axis_maps.size() > drive::kMaxAxes) {
+      // The CANopen master keeps its per-axis state in fixed-size arrays (no allocation in the
+      // loop), sized for this many.
+      root.fail("axes", "has " + std::to_string(axis_maps.size()) + " axes; at most " +
+                            std::to_string(drive::kMaxAxes) + " are supported");
+    }
     for (auto& a : axis_maps) {
       int index = -1;
       AxisConfig ax = read_axis(a, sim_scenario, index);

@@ -366,6 +366,19 @@ std::vector<BrokenCase> broken_cases() {
        "axes:\n  - name: X\n    node: 1\n    model: {numerator: [1e-3]}\n  - {name: Y, node: 2}\n",
        "axes[0].model.denominator"},
       {"empty_axes", "axes: []\n", "axes"},
+      {"nine_axes",
+       [] {
+         std::string y = "bus: {backend: socketcan}\naxes:\n";
+         for (int j = 1; j <= 9; ++j) {
+           y += "  - {name: A" + std::to_string(j) + ", node: " + std::to_string(j) +
+                ", model: {numerator: [1e-3], denominator: [1, -0.9]}}\n";
+         }
+         return y;
+       }(),
+       "axes",
+       {},
+       false,
+       "at most 8"},
       // wrong types
       {"type_samples", "trial: {samples: many}\n", "trial.samples"},
       {"type_samples_fraction", "trial: {samples: 20.5}\n", "trial.samples"},
