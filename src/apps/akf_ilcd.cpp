@@ -7,6 +7,8 @@
 // refused state file; 3 stopped in Fault; 1 anything else.
 
 #include <cerrno>
+#include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
@@ -17,6 +19,7 @@
 #include <memory>
 #include <signal.h>
 #include <sstream>
+#include <sys/resource.h>
 #include <thread>
 #include <unistd.h>
 
@@ -245,6 +248,7 @@ int main(int argc, char** argv) {
   }
 
   int exit_code = 0;
+  const auto started = std::chrono::steady_clock::now();
   try {
     // The bus: in-process simulated drives, or SocketCAN.
     std::unique_ptr<can::InMemoryBus> memory_bus;
@@ -309,12 +313,25 @@ int main(int argc, char** argv) {
         }
       }
       drain();
+      if (ctl.state() == daemon::Lifecycle::fault && !stopping) {
+        // Until operators can reset a fault remotely, a faulted daemon exits (status 3) with the
+        // drives disabled and the learned state as persisted; systemd's Restart=on-failure then
+        // brings it back, resuming from that state.
+        stopping = true;
+        ctl.request_stop();
+      }
     }
     ctl.join();
     drain();
     const daemon::Lifecycle final_state = ctl.state();
     if (final_state == daemon::Lifecycle::fault) exit_code = 3;
 
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    const double cpu_s = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+                         static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6;
+    const double wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     const auto& st = ctl.stats();
     const double cycles = static_cast<double>(std::max<std::uint64_t>(1, st.cycles.load()));
     spdlog::info("summary: {} trials reported, state {}, next trial {}", reports.size(),
@@ -330,6 +347,23 @@ int main(int argc, char** argv) {
         st.wakeup.max_ns() / 1e3, st.exec_sum_ns.load() / cycles / 1e3, st.exec_max_ns.load() / 1e3,
         st.overruns.load(), st.missing_feedback.load(), st.rejected_samples.load(),
         st.saturations.load(), st.late_inputs.load());
+    spdlog::info(
+        "summary: CPU {:.2f} s in {:.1f} s wall ({:.1f} % of one core, including the simulated "
+        "drives)",
+        cpu_s, wall_s, 100.0 * cpu_s / std::max(wall_s, 1e-9));
+    // One machine-readable line for tools (tools/latency-bench).
+    std::printf(
+        "LOOPSTATS cycles=%llu p50_us=%.1f p99_us=%.1f max_us=%.1f exec_avg_us=%.2f "
+        "exec_max_us=%.2f "
+        "overruns=%llu missing=%llu cpu_percent=%.2f\n",
+        static_cast<unsigned long long>(st.cycles.load()), st.wakeup.quantile_us(0.5),
+        st.wakeup.quantile_us(0.99), static_cast<double>(st.wakeup.max_ns()) / 1e3,
+        static_cast<double>(st.exec_sum_ns.load()) / cycles / 1e3,
+        static_cast<double>(st.exec_max_ns.load()) / 1e3,
+        static_cast<unsigned long long>(st.overruns.load()),
+        static_cast<unsigned long long>(st.missing_feedback.load()),
+        100.0 * cpu_s / std::max(wall_s, 1e-9));
+    std::fflush(stdout);
 
     if (!out_dir.empty()) {
       fs::create_directories(out_dir);

@@ -79,8 +79,13 @@ Frame encode(const Nmt& m) noexcept {
   return f;
 }
 
-Frame encode(const Sync& /*m*/) noexcept {
-  return frame(kSyncId, 0);
+Frame encode(const Sync& m) noexcept {
+  if (m.counter == 0) {
+    return frame(kSyncId, 0);
+  }
+  Frame f = frame(kSyncId, 1);
+  f.data[0] = m.counter;
+  return f;
 }
 
 Frame encode(const Heartbeat& m) noexcept {
@@ -107,9 +112,12 @@ Frame encode(const Rpdo1& m) noexcept {
 }
 
 Frame encode(const Tpdo1& m) noexcept {
-  Frame f = frame(kTpdo1Base + m.node.value(), kPdo1Dlc);
+  Frame f = frame(kTpdo1Base + m.node.value(), m.sync_counter == 0 ? kPdo1Dlc : kPdo1Dlc + 1);
   put_u16(f, 0, m.statusword);
   put_i32(f, 2, m.position);
+  if (m.sync_counter != 0) {
+    f.data[kPdo1Dlc] = m.sync_counter;
+  }
   return f;
 }
 
@@ -169,10 +177,13 @@ DecodeResult decode(const Frame& f) noexcept {
     return Message{m};
   }
   if (id == kSyncId) {
-    if (f.dlc != 0) {
+    if (f.dlc > 1) {
       return Reject::wrong_dlc;
     }
-    return Message{Sync{}};
+    if (f.dlc == 1 && (f.data[0] == 0 || f.data[0] > kSyncCounterMax)) {
+      return Reject::bad_sync_counter;
+    }
+    return Message{Sync{f.dlc == 1 ? f.data[0] : std::uint8_t{0}}};
   }
 
   // The node's function code is the upper 4 bits of the 11-bit COB-ID, its id the lower 7.
@@ -199,6 +210,14 @@ DecodeResult decode(const Frame& f) noexcept {
       return Message{m};
     }
     case kTpdo1Base: {
+      // 6 bytes, or 7 with the sample SYNC counter (0x2001).
+      if (f.dlc == kPdo1Dlc + 1) {
+        const std::uint8_t c = f.data[kPdo1Dlc];
+        if (c == 0 || c > kSyncCounterMax) {
+          return Reject::bad_sync_counter;
+        }
+        return Message{Tpdo1{*nid, get_u16(f, 0), get_i32(f, 2), c}};
+      }
       if (auto r = check_pdo_length(f)) {
         return *r;
       }
@@ -242,6 +261,8 @@ std::string_view to_string(Reject reason) noexcept {
       return "remote frame";
     case Reject::error_frame:
       return "error frame";
+    case Reject::bad_sync_counter:
+      return "SYNC counter outside 1..240";
   }
   return "unknown reason";
 }

@@ -346,8 +346,9 @@ void Controller::running_tick(double /*now_s*/) {
       stats_.missing_feedback.fetch_add(1, std::memory_order_relaxed);
     } else if (fb.counts == std::numeric_limits<std::int32_t>::max() ||
                fb.counts == std::numeric_limits<std::int32_t>::min() ||
-               (k_ > 0 && std::abs(y - y_prev_[j]) > ax.max_step)) {
-      // Impossible: an encoder extreme, or a jump beyond what the axis can move in one sample.
+               (k_ > 0 && std::abs(y - y_prev_[j]) > ax.max_step * (k_ - k_valid_[j]))) {
+      // Impossible: an encoder extreme, or a jump beyond what the axis can move in the samples
+      // since the last good one (so that a gap of lost samples does not reject all that follow).
       valid = false;
       stats_.rejected_samples.fetch_add(1, std::memory_order_relaxed);
     }
@@ -356,6 +357,7 @@ void Controller::running_tick(double /*now_s*/) {
       y = k_ > 0 ? y_prev_[j] : ax.x0;  // hold the last good value in the record
     } else {
       y_prev_[j] = y;
+      k_valid_[j] = k_;
     }
     const auto k = static_cast<Eigen::Index>(k_);
     a.y(k) = y;

@@ -64,6 +64,10 @@ void CanMaster::poll(double now) noexcept {
     if (const auto* t = r.get<co::Tpdo1>()) {
       const int j = axis_of(t->node.value());
       if (j < 0) continue;
+      if (t->sync_counter != 0 && t->sync_counter != sync_counter_) {
+        ++late_;  // the reply to an earlier SYNC: never taken for the current sample
+        continue;
+      }
       AxisFeedback& fb = feedback_[static_cast<std::size_t>(j)];
       fb.fresh = true;
       fb.counts = t->position;

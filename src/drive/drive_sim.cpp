@@ -99,8 +99,8 @@ void DriveSimulator::on_frame(const can::Frame& frame, can::Bus& bus, double now
           break;
       }
     }
-  } else if (r.get<co::Sync>() != nullptr) {
-    on_sync(bus, now);
+  } else if (const auto* sync = r.get<co::Sync>()) {
+    on_sync(bus, now, sync->counter);
   } else if (const auto* pdo = r.get<co::Rpdo1>()) {
     for (auto& n : nodes_) {
       if (pdo->node.value() != n.cfg.node || n.nmt != co::NmtState::operational) continue;
@@ -129,7 +129,7 @@ void DriveSimulator::on_frame(const can::Frame& frame, can::Bus& bus, double now
   // Heartbeats, EMCY and TPDOs of other nodes are not for a drive.
 }
 
-void DriveSimulator::on_sync(can::Bus& bus, double now) {
+void DriveSimulator::on_sync(can::Bus& bus, double now, std::uint8_t counter) {
   ++stats_.syncs;
   for (auto& n : nodes_) {
     if (n.nmt != co::NmtState::operational) continue;
@@ -159,7 +159,9 @@ void DriveSimulator::on_sync(can::Bus& bus, double now) {
     }
     std::uint16_t status = n.sm.statusword();
     if (n.homed) status |= kStatuswordHomed;
-    const can::Frame tpdo = co::encode(co::Tpdo1{co::NodeId(n.cfg.node), status, reported});
+    // The reply echoes the SYNC counter, so that a late one is recognisable as late.
+    const can::Frame tpdo =
+        co::encode(co::Tpdo1{co::NodeId(n.cfg.node), status, reported, counter});
     if (cfg_.faults.delay_syncs > 0) {
       n.delayed.push_back(tpdo);
       if (static_cast<int>(n.delayed.size()) > cfg_.faults.delay_syncs) {

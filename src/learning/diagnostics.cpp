@@ -56,7 +56,9 @@ ErrorStats error_stats(const Eigen::VectorXd& e) {
 }
 
 void DivergenceGuard::import_state(const std::vector<double>& s) {
-  if (s.size() != 5) throw std::invalid_argument("divergence guard state must have 5 values");
+  if (s.size() < 5 || s.size() > 15)
+    throw std::invalid_argument("divergence guard state must have 5..15 values");
+  recent_.assign(s.begin() + 5, s.end());
   previous_ = s[0];
   minimum_ = s[1];
   streak_ = s[2];
@@ -79,20 +81,29 @@ bool DivergenceGuard::observe(double norm) {
     streak_ = norm > previous_ ? streak_ * (previous_ > 0.0 ? norm / previous_ : 1e300) : 1.0;
   }
   minimum_ = minimum_ < 0.0 ? norm : std::min(minimum_, norm);
+  double median = norm;
+  if (!recent_.empty()) {
+    std::vector<double> sorted = recent_;
+    std::nth_element(sorted.begin(),
+                     sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+    median = sorted[sorted.size() / 2];
+  }
   if (cfg_.enabled && !tripped_) {
     std::ostringstream why;
     if (idle_ > 0.0 && norm > cfg_.worse_than_idle * idle_) {
       why << "tracking error " << norm / idle_ << "x that of a trial with no input (limit "
           << cfg_.worse_than_idle << "x)";
       tripped_ = true;
-    } else if (streak_ >= cfg_.streak && norm >= cfg_.significance * minimum_) {
-      why << "tracking error grew " << streak_ << "x over consecutive trials, to "
-          << norm / minimum_ << "x the best trial";
+    } else if (streak_ >= cfg_.streak && !recent_.empty() && norm >= cfg_.significance * median) {
+      why << "tracking error grew " << streak_ << "x over consecutive trials, to " << norm / median
+          << "x the median of the last " << recent_.size() << " trials";
       tripped_ = true;
     }
     if (tripped_) reason_ = why.str();
   }
   previous_ = norm;
+  recent_.push_back(norm);
+  if (recent_.size() > 10) recent_.erase(recent_.begin());
   return tripped_;
 }
 

@@ -59,6 +59,9 @@ std::vector<Message> all_kinds_of_message() {
     m.emplace_back(Nmt{c, NodeId(127)});
   }
   m.emplace_back(Sync{});
+  m.emplace_back(Sync{1});
+  m.emplace_back(Sync{240});
+  m.emplace_back(Tpdo1{NodeId(9), 0x0637, -123, 17});
   for (auto s :
        {NmtState::boot_up, NmtState::stopped, NmtState::operational, NmtState::pre_operational}) {
     m.emplace_back(Heartbeat{NodeId(1), s});
@@ -115,7 +118,11 @@ std::vector<std::tuple<Frame, Reject>> malformed() {
       {Frame::standard(0x000, {0x00, 0x00}), Reject::unknown_nmt_command},
       {Frame::standard(0x000, {0x01, 128}), Reject::invalid_node_id},
       {Frame::standard(0x000, {0x01, 200}), Reject::invalid_node_id},
-      {Frame::standard(0x080, {0x00}), Reject::wrong_dlc},
+      {Frame::standard(0x080, {0x00}), Reject::bad_sync_counter},
+      {Frame::standard(0x080, {241}), Reject::bad_sync_counter},
+      {Frame::standard(0x080, {1, 2}), Reject::wrong_dlc},
+      {Frame::standard(0x181, {0, 0, 0, 0, 0, 0, 0}), Reject::bad_sync_counter},
+      {Frame::standard(0x181, {0, 0, 0, 0, 0, 0, 250}), Reject::bad_sync_counter},
       {Frame::standard(0x180, {0, 0, 0, 0, 0, 0}), Reject::invalid_node_id},
       {Frame::standard(0x200, {0, 0, 0, 0, 0, 0}), Reject::invalid_node_id},
       {Frame::standard(0x700, {0x05}), Reject::invalid_node_id},

@@ -1,15 +1,61 @@
 #include "alloc_counter.hpp"
 
+#include <atomic>
 #include <cstdlib>
+#include <dlfcn.h>
 #include <new>
+#include <pthread.h>
 
 namespace {
 thread_local bool armed = false;
 thread_local std::size_t allocations = 0;
+thread_local bool thread_armed = false;
+std::atomic<std::size_t> g_thread_allocations{0};
+std::atomic<std::size_t> g_thread_locks{0};
 inline void note() {
   if (armed) ++allocations;
+  if (thread_armed) g_thread_allocations.fetch_add(1, std::memory_order_relaxed);
 }
 }  // namespace
+
+void akfilc::test::arm_this_thread() noexcept {
+  thread_armed = true;
+}
+void akfilc::test::disarm_this_thread() noexcept {
+  thread_armed = false;
+}
+void akfilc::test::reset_thread_counts() noexcept {
+  g_thread_allocations = 0;
+  g_thread_locks = 0;
+}
+std::size_t akfilc::test::thread_allocations() noexcept {
+  return g_thread_allocations.load();
+}
+std::size_t akfilc::test::thread_mutex_locks() noexcept {
+  return g_thread_locks.load();
+}
+
+// pthread mutexes (std::mutex, spdlog, stdio locks all end here): counted on an armed thread.
+// The originals come from dlsym(RTLD_NEXT); libc's own internal locking does not go through these
+// public symbols, so resolving them cannot recurse.
+namespace {
+using LockFn = int (*)(pthread_mutex_t*);
+LockFn real(const char* name) {
+  return reinterpret_cast<LockFn>(dlsym(RTLD_NEXT, name));
+}
+}  // namespace
+extern "C" {
+int pthread_mutex_lock(pthread_mutex_t* m) {
+  static const LockFn original = real("pthread_mutex_lock");
+  if (thread_armed) g_thread_locks.fetch_add(1, std::memory_order_relaxed);
+  return original(m);
+}
+int pthread_mutex_trylock(pthread_mutex_t* m) {
+  static const LockFn original = real("pthread_mutex_trylock");
+  if (thread_armed) g_thread_locks.fetch_add(1, std::memory_order_relaxed);
+  return original(m);
+}
+}
 
 namespace akfilc::test {
 AllocationCounter::AllocationCounter() {

@@ -1,5 +1,6 @@
 add_library(akfilc_test_support STATIC ${PROJECT_SOURCE_DIR}/tests/support/alloc_counter.cpp)
 target_include_directories(akfilc_test_support PUBLIC ${PROJECT_SOURCE_DIR}/tests/support)
+target_link_libraries(akfilc_test_support PUBLIC ${CMAKE_DL_LIBS} Threads::Threads)
 
 # One executable per area of the core; all registered with ctest (label: unit).
 function(akfilc_unit_test name)

@@ -37,11 +37,15 @@ TEST(DivergenceGuard, IgnoresNoiseAndFiresOnGrowth) {
   EXPECT_FALSE(g.monotonic());
   EXPECT_FALSE(g.observe(1e-4));
   EXPECT_TRUE(g.monotonic());
-  // Doubling from a converged error: rule (b) once 8x over the streak and 20x over the best.
+  // Doubling from a converged error: rule (b) once 8x over the streak and 20x over the median
+  // of the last 10 trials.
   EXPECT_FALSE(g.observe(2e-4));
   EXPECT_FALSE(g.observe(4e-4));
   EXPECT_FALSE(g.observe(8e-4));
-  EXPECT_TRUE(g.observe(2.1e-3));
+  EXPECT_FALSE(g.observe(1.6e-3));
+  EXPECT_FALSE(g.observe(3.2e-3));
+  EXPECT_FALSE(g.observe(6.4e-3));
+  EXPECT_TRUE(g.observe(1.28e-2));
   EXPECT_NE(g.reason().find("grew"), std::string::npos);
   DivergenceGuard worse;
   worse.set_idle_error(1.0);

@@ -1,4 +1,5 @@
 #include <cmath>
+#include <mutex>
 #include <random>
 
 #include <Eigen/Eigenvalues>
@@ -155,6 +156,18 @@ TEST(AllocationCounter, CountsWhatAllocates) {
   v.setZero();
   std::vector<int> w(10);
   EXPECT_GE(counter.count(), akfilc::test::counts_malloc() ? 2U : 1U);
+}
+
+TEST(AllocationCounter, CountsMutexLocksOnAnArmedThread) {
+  akfilc::test::reset_thread_counts();
+  std::mutex m;
+  akfilc::test::arm_this_thread();
+  m.lock();
+  m.unlock();
+  akfilc::test::disarm_this_thread();
+  m.lock();  // not counted
+  m.unlock();
+  EXPECT_EQ(akfilc::test::thread_mutex_locks(), 1U);
 }
 
 TEST(StateFilter, FilteredOutputIsCloserToTheTruePositionThanTheMeasurement) {

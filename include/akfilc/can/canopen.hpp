@@ -8,11 +8,12 @@
 //   message     COB-ID        dlc  data
 //   NMT         0x000         2    command (0x01 start, 0x02 stop, 0x80 pre-operational,
 //                                  0x81 reset node, 0x82 reset communication), node (0: all)
-//   SYNC        0x080         0    -
+//   SYNC        0x080         0|1  - or the SYNC counter u8 1..240 (CiA 301, 0x1019)
 //   EMCY        0x080 + node  8    error code u16 (0x1003), error register u8 (0x1001),
 //                                  5 manufacturer-specific bytes
-//   TPDO1       0x180 + node  6    statusword u16 (0x6041), position actual value i32 (0x6064),
-//                                  encoder counts; drive -> controller, once per SYNC
+//   TPDO1       0x180 + node  6|7  statusword u16 (0x6041), position actual value i32 (0x6064),
+//                                  encoder counts, [SYNC counter u8 (0x2001:00, below)];
+//                                  drive -> controller, once per SYNC
 //   RPDO1       0x200 + node  6    controlword u16 (0x6040), drive command i32 (0x2000, below);
 //                                  controller -> drive, applied at the next SYNC
 //   heartbeat   0x700 + node  1    NMT state (0x00 boot-up, 0x04 stopped, 0x05 operational,
@@ -25,6 +26,11 @@
 // drive; 0x60FF target velocity would tell anyone reading a candump with a CiA 402 decoder that
 // the drive closes a velocity loop, which it does not, and 0x6071 target torque is INTEGER16 in
 // per mille of rated torque, too narrow for a command in counts.
+//
+// The optional 7th byte of TPDO1, manufacturer object 0x2001:00 "sample SYNC counter", echoes the
+// counter of the SYNC whose sample the PDO carries. With it the controller can tell a late reply
+// from the current one and never takes sample k for sample k+1; a drive that maps only 6 bytes
+// is accepted (counter 0: unknown).
 
 #include <array>
 #include <compare>
@@ -105,6 +111,7 @@ struct Nmt {
   friend bool operator==(const Nmt&, const Nmt&) = default;
 };
 struct Sync {
+  std::uint8_t counter = 0;  // 0: no counter (dlc 0); else 1..240 (dlc 1)
   friend bool operator==(const Sync&, const Sync&) = default;
 };
 struct Heartbeat {
@@ -128,7 +135,8 @@ struct Rpdo1 {
 struct Tpdo1 {
   NodeId node{1};
   std::uint16_t statusword = 0;
-  std::int32_t position = 0;  // 0x6064 position actual value, encoder counts
+  std::int32_t position = 0;      // 0x6064 position actual value, encoder counts
+  std::uint8_t sync_counter = 0;  // 0x2001 the SYNC this sample answers; 0: not mapped (dlc 6)
   friend bool operator==(const Tpdo1&, const Tpdo1&) = default;
 };
 
@@ -153,8 +161,10 @@ enum class Reject : std::uint8_t {
   extended_frame,       // CANopen uses 11-bit identifiers only
   remote_frame,         // RTR: not used by this subset
   error_frame,          // a controller report, not a message
+  bad_sync_counter,     // a SYNC or TPDO1 counter byte outside 1..240
 };
-inline constexpr std::size_t kRejectCount = 9;
+inline constexpr std::size_t kRejectCount = 10;
+inline constexpr std::uint8_t kSyncCounterMax = 240;  // CiA 301 0x1019 upper bound
 std::string_view to_string(Reject reason) noexcept;
 
 // A decoded message, or the reason there is none.

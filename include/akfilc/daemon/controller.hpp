@@ -204,7 +204,8 @@ class Controller {
   bool late_reported_ = false;
   std::uint64_t overruns_at_start_ = 0;
   std::array<double, drive::kMaxAxes> u_now_{};
-  std::array<double, drive::kMaxAxes> y_prev_{};
+  std::array<double, drive::kMaxAxes> y_prev_{};  // last valid y per axis
+  std::array<int, drive::kMaxAxes> k_valid_{};    // its sample index
 
   std::atomic<Lifecycle> state_{Lifecycle::init};
   std::atomic<FaultReason> fault_reason_{FaultReason::none};

@@ -79,6 +79,7 @@ class CanMaster {
   /// Sends RPDO1 (controlword + drive command) per axis; u in drive-command units. Commands
   /// beyond the int32 range are clamped (and counted).
   void send_commands(const double* u) noexcept;
+  /// SYNC with the CiA 301 counter (1..240, cyclic); only TPDO1 echoing it is fresh feedback.
   void send_sync() noexcept;
   /// Heartbeat consumer: faults a node whose heartbeat is older than the timeout.
   void check_heartbeats(double now) noexcept;
@@ -97,6 +98,8 @@ class CanMaster {
   void clear_fault() noexcept { fault_ = {}; }
   std::uint64_t rejected_frames() const noexcept { return decoder_.rejected_total(); }
   std::uint64_t clamped_commands() const noexcept { return clamped_; }
+  /// TPDO1 frames that answered an earlier SYNC than the last one sent (late), discarded.
+  std::uint64_t late_replies() const noexcept { return late_; }
   double last_heartbeat(std::size_t axis) const noexcept { return last_heartbeat_[axis]; }
 
  private:
@@ -114,7 +117,9 @@ class CanMaster {
   can::canopen::Decoder decoder_;
   FaultReport fault_;
   std::uint64_t clamped_ = 0;
-  bool running_ = false;  // after bring_up: drive faults and boot-ups are faults
+  std::uint64_t late_ = 0;
+  std::uint8_t sync_counter_ = 0;  // of the last SYNC sent, 1..240
+  bool running_ = false;           // after bring_up: drive faults and boot-ups are faults
 };
 
 }  // namespace akfilc::drive

@@ -117,7 +117,7 @@ class DriveSimulator {
   };
 
   void send(can::Bus& bus, const can::Frame& frame, double now);
-  void on_sync(can::Bus& bus, double now);
+  void on_sync(can::Bus& bus, double now, std::uint8_t counter);
   void reboot(Node& n, can::Bus& bus, double now);
   std::int32_t to_counts(const Node& n, double metres) const;
 

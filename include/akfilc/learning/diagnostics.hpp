@@ -16,7 +16,9 @@
 //   (a) the error is worse than doing nothing: ||e_i|| > worse_than_idle ||r - d0||, with
 //       ||r - d0|| the error of a trial with u = 0 (the nominal free response); or
 //   (b) it grew by `streak` over consecutive growing trials and stands `significance` times
-//       above the smallest error seen so far (a divergence that starts from a converged run).
+//       above the median of the last 10 trials (a divergence that starts from a converged run;
+//       the median, not the best trial, because one lucky trial made the rule fire on noise
+//       when samples went missing).
 
 #include <string>
 #include <vector>
@@ -48,7 +50,7 @@ struct DivergenceConfig {
   bool enabled = true;
   double worse_than_idle = 1.5;  ///< rule (a)
   double streak = 8.0;           ///< rule (b): growth over consecutive growing trials ...
-  double significance = 20.0;    ///< ... and ||e_i|| / min_j ||e_j||
+  double significance = 20.0;    ///< ... and ||e_i|| / median of the last 10 trials
 };
 
 class DivergenceGuard {
@@ -62,9 +64,13 @@ class DivergenceGuard {
   const std::string& reason() const { return reason_; }
   /// ||e_i|| < ||e_{i-1}|| for the latest trial (true for the first one).
   bool monotonic() const { return monotonic_; }
-  /// previous, minimum, streak, monotonic, tripped (the idle error comes from the config).
+  /// previous, minimum, streak, monotonic, tripped, then the recent norms (the idle error comes
+  /// from the config).
   std::vector<double> export_state() const {
-    return {previous_, minimum_, streak_, monotonic_ ? 1.0 : 0.0, tripped_ ? 1.0 : 0.0};
+    std::vector<double> s{previous_, minimum_, streak_, monotonic_ ? 1.0 : 0.0,
+                          tripped_ ? 1.0 : 0.0};
+    s.insert(s.end(), recent_.begin(), recent_.end());
+    return s;
   }
   void import_state(const std::vector<double>& s);
 
@@ -74,6 +80,7 @@ class DivergenceGuard {
   double previous_ = -1.0;
   double minimum_ = -1.0;
   double streak_ = 1.0;
+  std::vector<double> recent_;  // the last 10 norms, oldest first
   bool monotonic_ = true;
   bool tripped_ = false;
   std::string reason_;

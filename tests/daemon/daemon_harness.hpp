@@ -1,0 +1,111 @@
+#pragma once
+// Runs the daemon's Controller in-process against the simulated drives on the in-memory bus,
+// with a spy endpoint that records every frame on the bus (what candump would show).
+
+#include <atomic>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include <akfilc/can/in_memory_bus.hpp>
+#include <akfilc/daemon/config.hpp>
+#include <akfilc/daemon/controller.hpp>
+#include <akfilc/drive/drive_sim.hpp>
+
+namespace akfilc::test {
+
+/// config/default.yaml at 1 kHz (the plant is SYNC-driven: the period changes nothing but the
+/// wall time) with its own state directory.
+inline daemon::DaemonConfig fast_config(const std::string& state_dir, int trials) {
+  daemon::DaemonConfig c =
+      daemon::load_daemon_config(std::string(AKFILC_SOURCE_DIR) + "/config/default.yaml");
+  c.trial.period = 0.001;
+  c.trial.trials = trials;
+  c.state_dir = state_dir;
+  c.realtime.priority = 0;  // tests run as ordinary threads
+  c.realtime.lock_memory = false;
+  return c;
+}
+
+inline std::string fresh_dir(const std::string& name) {
+  const auto d = std::filesystem::path(::testing::TempDir()) / name;
+  std::filesystem::remove_all(d);
+  return d.string();
+}
+
+class Harness {
+ public:
+  Harness(const daemon::DaemonConfig& cfg, const persistence::LearningState* restored,
+          daemon::LoopHooks hooks = {})
+      : bus_(4096), master_ep_(bus_.connect()), sim_ep_(bus_.connect()), spy_ep_(bus_.connect()) {
+    drive::DriveSimConfig sc = cfg.bus.simulation;
+    sc.first_trial = static_cast<int>(restored != nullptr ? restored->next_trial : 0);
+    sim_ = std::make_unique<drive::DriveSimulator>(sc);
+    sim_thread_ = std::thread([this] { sim_->run(*sim_ep_, stop_); });
+    spy_thread_ = std::thread([this] {
+      can::Frame f;
+      while (!stop_) {
+        if (!spy_ep_->receive(f, std::chrono::milliseconds(20))) {
+          std::lock_guard<std::mutex> lock(m_);
+          frames_.push_back(f);
+        }
+      }
+    });
+    ctl_ = std::make_unique<daemon::Controller>(cfg, *master_ep_, restored, hooks);
+  }
+  ~Harness() {
+    ctl_->request_stop();
+    ctl_->join();
+    stop_ = true;
+    sim_thread_.join();
+    spy_thread_.join();
+  }
+  daemon::Controller& ctl() { return *ctl_; }
+
+  /// Runs until done() or the timeout; collects the reports.
+  std::vector<daemon::TrialReport> run(double timeout_s = 60.0) {
+    ctl_->start();
+    return wait(timeout_s);
+  }
+  std::vector<daemon::TrialReport> wait(double timeout_s = 60.0) {
+    const auto t0 = std::chrono::steady_clock::now();
+    while (!ctl_->done() &&
+           std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(timeout_s)) {
+      if (ctl_->state() == daemon::Lifecycle::fault) ctl_->request_stop();  // as akf-ilcd does
+      drain();
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    ctl_->request_stop();
+    ctl_->join();
+    drain();
+    return reports_;
+  }
+  void drain() {
+    daemon::TrialReport r;
+    while (ctl_->pop_report(r)) reports_.push_back(r);
+    daemon::Event e;
+    while (ctl_->pop_event(e)) events_.push_back(e);
+  }
+  const std::vector<daemon::Event>& events() const { return events_; }
+  std::vector<can::Frame> frames() {
+    std::lock_guard<std::mutex> lock(m_);
+    return frames_;
+  }
+  const drive::DriveSimulator& sim() const { return *sim_; }
+
+ private:
+  can::InMemoryBus bus_;
+  std::unique_ptr<can::InMemoryEndpoint> master_ep_, sim_ep_, spy_ep_;
+  std::unique_ptr<drive::DriveSimulator> sim_;
+  std::atomic<bool> stop_{false};
+  std::thread sim_thread_, spy_thread_;
+  std::mutex m_;
+  std::vector<can::Frame> frames_;
+  std::unique_ptr<daemon::Controller> ctl_;
+  std::vector<daemon::TrialReport> reports_;
+  std::vector<daemon::Event> events_;
+};
+
+}  // namespace akfilc::test

@@ -1,0 +1,273 @@
+// The daemon in-process (Controller + simulated drives on the in-memory bus): end to end against
+// the offline experiment, no allocation or lock in the loop, stop and resume bit for bit, and
+// the safety cases injected through the simulated drives.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "alloc_counter.hpp"
+#include "daemon_harness.hpp"
+#include <akfilc/can/canopen.hpp>
+#include <akfilc/can/cia402.hpp>
+#include <akfilc/experiment/runner.hpp>
+#include <akfilc/persistence/state_file.hpp>
+
+using namespace akfilc;
+using daemon::FaultReason;
+using daemon::Lifecycle;
+
+namespace {
+double mean_mae(const std::vector<daemon::TrialReport>& r, std::size_t axis, std::size_t from) {
+  double s = 0;
+  int n = 0;
+  for (std::size_t i = from; i < r.size(); ++i) {
+    s += r[i].mae[axis];
+    ++n;
+  }
+  return s / n;
+}
+}  // namespace
+
+TEST(Daemon, EndToEndMatchesTheOfflineExperiment) {
+  auto cfg = test::fast_config(test::fresh_dir("d_e2e"), 30);
+  cfg.trial.period = 0.002;  // 500 Hz: 12 s for 30 trials, and replies rarely miss their tick
+  test::Harness h(cfg, nullptr);
+  const auto reports = h.run();
+  ASSERT_EQ(reports.size(), 30U) << daemon::to_string(h.ctl().state()) << ": "
+                                 << daemon::to_string(h.ctl().fault_reason());
+  EXPECT_EQ(h.ctl().state(), Lifecycle::finished);
+  Scenario s = builtin_scenario("paper");
+  s.trials = 30;
+  const MethodRun offline = run_method(s, Method::akf_auto);
+  for (std::size_t j = 0; j < 2; ++j) {
+    const double daemon_mae = mean_mae(reports, j, 20);
+    const double offline_mae = offline.steady_mae(static_cast<int>(j), 20);
+    EXPECT_LT(daemon_mae, 1.5 * offline_mae) << "axis " << j;
+    EXPECT_GT(daemon_mae, offline_mae / 1.5) << "axis " << j;
+    EXPECT_LT(reports.back().mae[j], 1.5 * offline.trials[29][j].mae) << "axis " << j;
+  }
+  // At 1 kHz on a shared machine a reply may miss its tick now and then; it is then missing
+  // (never taken for the next sample), and nothing is rejected as impossible.
+  EXPECT_LT(h.ctl().stats().missing_feedback.load(), 30U * 201U / 100U);
+  EXPECT_EQ(h.ctl().stats().rejected_samples.load(), 0U);
+  // Learned state persisted after every trial: resume point is trial 30.
+  const auto st = persistence::load_state(cfg.state_dir, daemon::learning_hash(cfg));
+  ASSERT_EQ(st.status, persistence::LoadStatus::loaded) << st.message;
+  EXPECT_EQ(st.state.next_trial, 30);
+}
+
+namespace {
+void arm() {
+  test::reset_thread_counts();
+  test::arm_this_thread();
+}
+void disarm() {
+  test::disarm_this_thread();
+}
+}  // namespace
+
+TEST(Daemon, LoopAllocatesNothingAndLocksNoMutexDuringATrial) {
+  const auto cfg = test::fast_config(test::fresh_dir("d_alloc"), 4);
+  std::size_t allocations = 0;
+  std::size_t locks = 0;
+  {
+    // The hooks arm the counters on the loop thread at the start of each trial and read them at
+    // its end; the harness collects the worst trial.
+    static std::atomic<std::size_t> worst_alloc{0}, worst_locks{0}, trials_seen{0};
+    worst_alloc = worst_locks = trials_seen = 0;
+    daemon::LoopHooks hooks;
+    hooks.trial_started = [] { arm(); };
+    hooks.trial_finished = [] {
+      disarm();
+      worst_alloc = std::max(worst_alloc.load(), test::thread_allocations());
+      worst_locks = std::max(worst_locks.load(), test::thread_mutex_locks());
+      ++trials_seen;
+    };
+    test::Harness h(cfg, nullptr, hooks);
+    const auto reports = h.run();
+    ASSERT_EQ(reports.size(), 4U);
+    EXPECT_EQ(trials_seen.load(), 4U);
+    allocations = worst_alloc;
+    locks = worst_locks;
+  }
+  EXPECT_EQ(allocations, 0U) << "heap allocations on the loop thread during a trial";
+  EXPECT_EQ(locks, 0U) << "mutex locks on the loop thread during a trial";
+}
+
+TEST(Daemon, StopMidTrialQuickStopsPersistsAndResumesBitForBit) {
+  // Reference: six trials without interruption. N = 50 at 200 Hz: short trials, and a period
+  // long enough that no reply is ever late on a loaded test machine (bit for bit needs that).
+  auto shorter = [](daemon::DaemonConfig c) {
+    c.trial.samples = 50;
+    c.trial.reference = paper_reference(50);
+    c.trial.period = 0.005;
+    return c;
+  };
+  const auto ref_cfg = shorter(test::fast_config(test::fresh_dir("d_ref"), 6));
+  std::vector<daemon::TrialReport> ref;
+  persistence::LearningState ref_final;
+  {
+    test::Harness h(ref_cfg, nullptr);
+    ref = h.run();
+    ref_final = h.ctl().learned_state();
+  }
+  ASSERT_EQ(ref.size(), 6U);
+
+  // Interrupted: stop in the middle of trial 3.
+  const std::string dir = test::fresh_dir("d_stop");
+  auto cfg = shorter(test::fast_config(dir, 6));
+  {
+    test::Harness h(cfg, nullptr);
+    h.ctl().start();
+    while (!(h.ctl().next_trial() == 3 && h.ctl().state() == Lifecycle::running)) {
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));  // well inside the 51-tick trial
+    const std::size_t before = h.frames().size();
+    h.ctl().request_stop();
+    const auto reports = h.wait();
+    EXPECT_EQ(reports.size(), 3U);
+    EXPECT_EQ(h.ctl().state(), Lifecycle::stopped);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    // On the bus after the stop: a quick stop and a disable voltage to every drive.
+    int quick_stops = 0, disables = 0;
+    const auto frames = h.frames();
+    for (std::size_t i = before; i < frames.size(); ++i) {
+      const auto r = can::canopen::decode(frames[i]);
+      if (const auto* p = r.get<can::canopen::Rpdo1>()) {
+        if (p->controlword == can::cia402::cw::kQuickStopCommand) ++quick_stops;
+        if (p->controlword == can::cia402::cw::kDisableVoltage) ++disables;
+      }
+    }
+    EXPECT_EQ(quick_stops, 2);
+    EXPECT_EQ(disables, 2);
+  }
+  const auto loaded = persistence::load_state(dir, daemon::learning_hash(cfg));
+  ASSERT_EQ(loaded.status, persistence::LoadStatus::loaded) << loaded.message;
+  EXPECT_EQ(loaded.state.next_trial, 3);
+  {
+    test::Harness h(cfg, &loaded.state);
+    const auto resumed = h.run();
+    ASSERT_EQ(resumed.size(), 3U);
+    for (std::size_t i = 0; i < 3; ++i) {
+      EXPECT_EQ(resumed[i].trial, static_cast<std::int64_t>(3 + i));
+      for (std::size_t j = 0; j < 2; ++j)
+        EXPECT_EQ(resumed[i].mae[j], ref[3 + i].mae[j]) << "trial " << 3 + i;
+    }
+    const auto fin = h.ctl().learned_state();
+    for (std::size_t j = 0; j < 2; ++j)
+      EXPECT_EQ(fin.axes[j].get("input"), ref_final.axes[j].get("input"));
+  }
+}
+
+namespace {
+struct FaultRun {
+  std::vector<daemon::TrialReport> reports;
+  Lifecycle state;
+  FaultReason reason;
+  std::vector<daemon::Event> events;
+  std::uint64_t rejected, missing;
+};
+FaultRun run_with(const std::string& name, const std::function<void(daemon::DaemonConfig&)>& change,
+                  int trials) {
+  auto cfg = test::fast_config(test::fresh_dir(name), trials);
+  change(cfg);
+  test::Harness h(cfg, nullptr);
+  FaultRun out;
+  out.reports = h.run(30.0);
+  out.state = h.ctl().state();
+  out.reason = h.ctl().fault_reason();
+  out.events = h.events();
+  out.rejected = h.ctl().stats().rejected_samples.load();
+  out.missing = h.ctl().stats().missing_feedback.load();
+  return out;
+}
+const daemon::Event* find_fault(const std::vector<daemon::Event>& ev) {
+  for (const auto& e : ev) {
+    if (e.type == daemon::Event::Type::fault) return &e;
+  }
+  return nullptr;
+}
+}  // namespace
+
+TEST(DaemonSafety, HeartbeatLossFaultsWithTheReason) {
+  const auto r = run_with(
+      "d_hb", [](auto& c) { c.bus.simulation.faults.heartbeat_stop_after = 1.0; }, 0);
+  EXPECT_EQ(r.state, Lifecycle::fault);
+  EXPECT_EQ(r.reason, FaultReason::heartbeat_lost);
+}
+
+TEST(DaemonSafety, EmcyFaultsWithItsErrorCodeAndTheTrialIsNotLearned) {
+  const auto r = run_with(
+      "d_emcy",
+      [](auto& c) {
+        c.bus.simulation.faults.emcy_trial = 2;
+        c.bus.simulation.faults.emcy_sample = 80;
+        c.bus.simulation.faults.emcy_node = 2;
+        c.bus.simulation.faults.emcy_code = 0x2310;
+      },
+      5);
+  EXPECT_EQ(r.state, Lifecycle::fault);
+  EXPECT_EQ(r.reason, FaultReason::emcy);
+  const auto* f = find_fault(r.events);
+  ASSERT_NE(f, nullptr);
+  EXPECT_EQ(f->code, 0x2310);
+  EXPECT_EQ(f->axis, 1);
+  EXPECT_EQ(f->trial, 2);
+  EXPECT_EQ(r.reports.size(), 2U) << "trials 0 and 1 learned; trial 2 not";
+}
+
+TEST(DaemonSafety, FollowingErrorAboveTheLimitFaults) {
+  // Trial 0 has u = 0: X lags the 0.2 m reference, beyond a 5 cm limit.
+  const auto r = run_with(
+      "d_fe", [](auto& c) { c.axes[0].following_error_max = 0.05; }, 3);
+  EXPECT_EQ(r.state, Lifecycle::fault);
+  EXPECT_EQ(r.reason, FaultReason::following_error);
+  const auto* f = find_fault(r.events);
+  ASSERT_NE(f, nullptr);
+  EXPECT_EQ(f->axis, 0);
+  EXPECT_GT(std::abs(f->value), 0.05);
+  EXPECT_TRUE(r.reports.empty());
+}
+
+TEST(DaemonSafety, GlitchedPositionIsRejectedAndNeverLearnedFrom) {
+  const auto glitch = run_with(
+      "d_glitch",
+      [](auto& c) {
+        c.bus.simulation.faults.glitch_trial = 2;
+        c.bus.simulation.faults.glitch_sample = 50;
+      },
+      6);
+  const auto clean = run_with(
+      "d_clean", [](auto&) {}, 6);
+  EXPECT_EQ(glitch.state, Lifecycle::finished);
+  EXPECT_EQ(glitch.rejected, 1U);
+  ASSERT_EQ(glitch.reports.size(), 6U);
+  EXPECT_TRUE(glitch.reports[2].learned);
+  // One sample learned as "no correction" instead of the glitch: the run stays close to the clean
+  // one.
+  EXPECT_LT(glitch.reports[5].mae[0], 2.0 * clean.reports[5].mae[0]);
+}
+
+TEST(DaemonSafety, HeavyFrameLossMeansTrialsAreNotLearnedFromAndNothingIsLost) {
+  const auto r = run_with(
+      "d_drop", [](auto& c) { c.bus.simulation.faults.drop_fraction = 0.10; }, 4);
+  EXPECT_GT(r.missing, 0U);
+  ASSERT_EQ(r.reports.size(), 4U);
+  for (const auto& rep : r.reports)
+    EXPECT_FALSE(rep.learned) << "trial " << rep.trial << " with about 10 % lost";
+}
+
+TEST(DaemonSafety, DivergingModelFaults) {
+  const auto r = run_with(
+      "d_div",
+      [](auto& c) {
+        for (auto& a : c.axes) {
+          a.nominal.b[0] *= -1.0;  // wrong sign
+          a.following_error_max = 10.0;
+        }
+      },
+      6);
+  EXPECT_EQ(r.state, Lifecycle::fault);
+  EXPECT_EQ(r.reason, FaultReason::divergence);
+}
