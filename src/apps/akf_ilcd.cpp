@@ -382,9 +382,9 @@ int main(int argc, char** argv) {
       for (std::size_t j = 0; j < traces.size(); ++j) {
         const auto& x = traces[j];
         for (Eigen::Index k = 0; k < x.y.size(); ++k) {
-          // The true position is unknown to the controller: the measured one stands in for it.
-          tr << "akf-ilcd," << cfg.axes[j].name << ',' << k << ',' << x.r(k) << ',' << x.y(k) << ','
-             << x.y(k) << ',' << x.yf(k) << ',';
+          // The true position is unknown to the controller: y_true stays empty.
+          tr << "akf-ilcd," << cfg.axes[j].name << ',' << k << ',' << x.r(k) << ',' << x.y(k) << ",,"
+             << x.yf(k) << ',';
           if (k < x.u.size()) tr << x.u(k);
           tr << '\n';
         }
