@@ -190,7 +190,7 @@ void Controller::set_state(Lifecycle s, std::int64_t trial) noexcept {
   events_.push(e);
 }
 
-void Controller::enter_fault(FaultReason r, int axis, std::uint16_t code, double value) noexcept {
+void Controller::enter_fault(FaultReason r, int axis, std::uint16_t code, double value) {
   if (phase_ == Phase::fault) return;
   master_.quick_stop();
   master_.disable();

@@ -178,7 +178,7 @@ class Controller {
   void begin_trial();
   void running_tick(double now_s);
   void end_trial();
-  void enter_fault(FaultReason r, int axis, std::uint16_t code, double value) noexcept;
+  void enter_fault(FaultReason r, int axis, std::uint16_t code, double value);
   void set_state(Lifecycle s, std::int64_t trial) noexcept;
   persistence::LearningState learned_state_for(std::int64_t next_trial) const;
 

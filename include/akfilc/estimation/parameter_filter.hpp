@@ -139,6 +139,11 @@ class ArxParameterFilter {
 
   /// Size of the raw state: theta, P (column-major), Qth, Reps.
   static constexpr int state_size() { return NP + NP * NP + NP + 1; }
+  // Offsets of P, Qth and Reps in the raw state.
+  static constexpr std::ptrdiff_t kP = NP;
+  static constexpr std::ptrdiff_t kQ =
+      static_cast<std::ptrdiff_t>(NP) + static_cast<std::ptrdiff_t>(NP) * NP;
+  static constexpr std::ptrdiff_t kR = kQ + NP;
   /// Writes the raw state to out[0..state_size()) (no allocation: for the real-time loop).
   void write_state(double* out) const {
     Eigen::Map<Vec>{out} = theta_;

@@ -28,7 +28,7 @@ struct RealtimeResult {
 /// `stack_bytes` of stack so that the loop never page-faults on it. Never fails: what is refused
 /// is reported, and the thread runs as an ordinary one.
 RealtimeResult apply_realtime(const RealtimeRequest& request,
-                              std::size_t stack_bytes = 256 * 1024) noexcept;
+                              std::size_t stack_bytes = 256UL * 1024UL) noexcept;
 
 inline std::int64_t to_ns(const timespec& t) noexcept {
   return static_cast<std::int64_t>(t.tv_sec) * 1000000000LL + t.tv_nsec;
