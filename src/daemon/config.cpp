@@ -41,66 +41,10 @@ std::string format(double v) {
   return buf;
 }
 
-// --- the learning sections: the key names and ranges of scenario files -----------------------
-// These mirror the readers in src/experiment/scenario.cpp (which keeps them file-local), so that
-// a filter section can be copied between a scenario and a daemon configuration unchanged; the
-// test ScenarioSectionsReadAlike holds the two in step.
+// The learning sections (filter, state_filter, predictor_settings, divergence) are read by the
+// same functions as in scenario files (experiment/scenario.hpp), so a section can be copied
+// between a scenario and a daemon configuration unchanged.
 
-void read_filter(YamlMap& f, ParameterFilterConfig& c) {
-  c.alpha = f.number("alpha", c.alpha, Range::open(0, 1));
-  c.beta = f.number("beta", c.beta, Range::open(0, 1));
-  c.u_gate = f.number("u_gate", c.u_gate, Range::non_negative());
-  c.reps0 = f.number("reps0", c.reps0, Range::positive());
-  c.reps_min = f.number("reps_min", c.reps_min, Range::positive());
-  c.qth_std_init = f.number("qth_std_init", c.qth_std_init, Range::positive());
-  c.qth_std_min = f.number("qth_std_min", c.qth_std_min, Range::positive());
-  c.qth_std_max = f.number("qth_std_max", c.qth_std_max, Range::positive());
-  if (c.qth_std_max < c.qth_std_min) f.fail("qth_std_max", "must be >= qth_std_min");
-  c.p0_std = f.number("p0_std", c.p0_std, Range::positive());
-  c.p0_offset_std = f.number("p0_offset_std", c.p0_offset_std, Range::positive());
-  c.trial_std = f.number("trial_std", c.trial_std, Range::non_negative());
-  c.trial_offset_std = f.number("trial_offset_std", c.trial_offset_std, Range::non_negative());
-  f.finish();
-}
-
-void read_state_filter(YamlMap& f, StateFilterConfig& c) {
-  c.alpha = f.number("alpha", c.alpha, Range::open(0, 1));
-  c.beta = f.number("beta", c.beta, Range::open(0, 1));
-  c.qx0 = f.number("qx0", c.qx0, Range::positive());
-  c.rx0 = f.number("rx0", c.rx0, Range::positive());
-  c.qx_min = f.number("qx_min", c.qx_min, Range::positive());
-  c.rx_min = f.number("rx_min", c.rx_min, Range::positive());
-  c.p0 = f.number("p0", c.p0, Range::positive());
-  f.finish();
-}
-
-void read_predictor_settings(YamlMap& f, PredictorConfig& c) {
-  c.acc_std = f.number("acc_std", c.acc_std, Range::non_negative());
-  c.acc_offset_std = f.number("acc_offset_std", c.acc_offset_std, Range::non_negative());
-  c.rate0_std = f.number("rate0_std", c.rate0_std, Range::positive());
-  c.rate0_offset_std = f.number("rate0_offset_std", c.rate0_offset_std, Range::positive());
-  c.forgetting = f.number("forgetting", c.forgetting, Range::open(0, 1));
-  c.switch_on = f.number("switch_on", c.switch_on, Range::open(0, 1));
-  c.switch_off = f.number("switch_off", c.switch_off, Range::positive());
-  if (c.switch_off < c.switch_on) f.fail("switch_off", "must be >= switch_on");
-  c.min_evidence = static_cast<int>(f.integer("min_evidence", c.min_evidence, 1, 1000));
-  f.finish();
-}
-
-void read_divergence(YamlMap& f, DivergenceConfig& c) {
-  c.enabled = f.boolean("enabled", c.enabled);
-  c.worse_than_idle =
-      f.number("worse_than_idle", c.worse_than_idle, Range{1.0, 1e308, true, false});
-  c.streak = f.number("streak", c.streak, Range{1.0, 1e308, true, false});
-  c.significance = f.number("significance", c.significance, Range{1.0, 1e308, true, false});
-  f.finish();
-}
-
-// --- bus --------------------------------------------------------------------------------------
-
-// A key that only the other backend reads would be silently ignored, which misleads as much as
-// a misspelt key; so it is an error. A key present with no value is accepted (and marked read
-// through string(), which returns the fallback for a null) because it configures nothing.
 void reject_keys(YamlMap& m, const std::vector<std::string>& keys, const std::string& why) {
   for (const auto& k : keys) {
     if (m.has(k)) m.fail(k, why);

@@ -25,18 +25,8 @@ Scenario builtin_scenario(const std::string& name) {
   return s;
 }
 
-namespace {
-
-TransferFunction read_tf(YamlMap& m, const std::string& what) {
-  const auto num = m.numbers("numerator", 1);
-  const auto den = m.numbers("denominator", 2);
-  try {
-    return TransferFunction(num, den);
-  } catch (const std::invalid_argument& e) {
-    m.fail("numerator", what + ": " + e.what());
-  }
-}
-
+// The settings blocks shared by scenario files and the daemon's configuration (one reader each,
+// so that both files read alike).
 void read_filter(YamlMap& f, ParameterFilterConfig& c) {
   c.alpha = f.number("alpha", c.alpha, Range::open(0, 1));
   c.beta = f.number("beta", c.beta, Range::open(0, 1));
@@ -65,7 +55,7 @@ void read_state_filter(YamlMap& f, StateFilterConfig& c) {
   f.finish();
 }
 
-void read_predictor(YamlMap& f, PredictorConfig& c) {
+void read_predictor_settings(YamlMap& f, PredictorConfig& c) {
   c.acc_std = f.number("acc_std", c.acc_std, Range::non_negative());
   c.acc_offset_std = f.number("acc_offset_std", c.acc_offset_std, Range::non_negative());
   c.rate0_std = f.number("rate0_std", c.rate0_std, Range::positive());
@@ -85,6 +75,18 @@ void read_divergence(YamlMap& f, DivergenceConfig& c) {
   c.streak = f.number("streak", c.streak, Range{1.0, 1e308, true, false});
   c.significance = f.number("significance", c.significance, Range{1.0, 1e308, true, false});
   f.finish();
+}
+
+namespace {
+
+TransferFunction read_tf(YamlMap& m, const std::string& what) {
+  const auto num = m.numbers("numerator", 1);
+  const auto den = m.numbers("denominator", 2);
+  try {
+    return TransferFunction(num, den);
+  } catch (const std::invalid_argument& e) {
+    m.fail("numerator", what + ": " + e.what());
+  }
 }
 
 AxisScenario read_axis(YamlMap& a, int index, int trials) {
@@ -204,7 +206,7 @@ Scenario load_scenario(const std::string& path) {
   }
   if (auto f = root.map("filter")) read_filter(*f, s.filter);
   if (auto f = root.map("state_filter")) read_state_filter(*f, s.state_filter);
-  if (auto f = root.map("predictor")) read_predictor(*f, s.predictor);
+  if (auto f = root.map("predictor")) read_predictor_settings(*f, s.predictor);
   if (auto f = root.map("divergence")) read_divergence(*f, s.divergence);
 
   auto axes = root.list("axes");

@@ -59,4 +59,13 @@ Scenario builtin_scenario(const std::string& name);
 /// Loads and validates a scenario file. Throws ConfigError (and ReferenceError for a bad CSV).
 Scenario load_scenario(const std::string& path);
 
+class YamlMap;
+/// The settings blocks that scenario files and the daemon's configuration share (`filter`,
+/// `state_filter`, `predictor` / `predictor_settings`, `divergence`): each reads its keys into
+/// the struct, range-checked, and rejects unknown ones.
+void read_filter(YamlMap& block, ParameterFilterConfig& out);
+void read_state_filter(YamlMap& block, StateFilterConfig& out);
+void read_predictor_settings(YamlMap& block, PredictorConfig& out);
+void read_divergence(YamlMap& block, DivergenceConfig& out);
+
 }  // namespace akfilc
