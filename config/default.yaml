@@ -98,7 +98,7 @@ learning:
     enabled: true
     worse_than_idle: 1.5
     streak: 8
-    significance: 20
+    significance: 100
 
 realtime:
   priority: 80                     # SCHED_FIFO priority of the loop, 1..99 (where permitted)

@@ -61,7 +61,7 @@ learning:
     enabled: true                  # never turn this off on a real machine
     worse_than_idle: 1.5
     streak: 8
-    significance: 20
+    significance: 100
 
 realtime:
   priority: 80                     # SCHED_FIFO; keep below the CAN interrupt thread on PREEMPT_RT

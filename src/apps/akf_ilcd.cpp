@@ -321,7 +321,23 @@ int main(int argc, char** argv) {
         ctl.request_stop();
       }
     }
-    ctl.join();
+    // The learner may still be persisting: keep answering signals (a second one exits at once).
+    std::atomic<bool> joined{false};
+    std::thread joiner([&] {
+      ctl.join();
+      joined = true;
+    });
+    while (!joined) {
+      siginfo_t info{};
+      const int sig = sigtimedwait(&signals, &info, &wait);
+      if ((sig == SIGTERM || sig == SIGINT) && stopping) {
+        spdlog::error("second signal: exiting now");
+        spdlog::shutdown();
+        std::_Exit(1);
+      }
+      if (sig == SIGTERM || sig == SIGINT) stopping = true;
+    }
+    joiner.join();
     drain();
     const daemon::Lifecycle final_state = ctl.state();
     if (final_state == daemon::Lifecycle::fault) exit_code = 3;
@@ -383,8 +399,8 @@ int main(int argc, char** argv) {
         const auto& x = traces[j];
         for (Eigen::Index k = 0; k < x.y.size(); ++k) {
           // The true position is unknown to the controller: y_true stays empty.
-          tr << "akf-ilcd," << cfg.axes[j].name << ',' << k << ',' << x.r(k) << ',' << x.y(k) << ",,"
-             << x.yf(k) << ',';
+          tr << "akf-ilcd," << cfg.axes[j].name << ',' << k << ',' << x.r(k) << ',' << x.y(k)
+             << ",," << x.yf(k) << ',';
           if (k < x.u.size()) tr << x.u(k);
           tr << '\n';
         }

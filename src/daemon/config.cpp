@@ -533,8 +533,10 @@ DaemonConfig load_daemon_config(const std::string& path) {
       d.plant = scenario.axes[static_cast<std::size_t>(plant_index[j])].plant;
       s.axes.push_back(std::move(d));
     }
-    auto check_fault = [&](std::optional<YamlMap>& m, unsigned node, int sample) {
-      if (!m) return;
+    // Only an armed fault (trial >= 0) is checked against the axes and N: a disabled one may keep
+    // the shipped values when N is changed.
+    auto check_fault = [&](std::optional<YamlMap>& m, unsigned node, int sample, int armed_trial) {
+      if (!m || armed_trial < 0) return;
       bool known = node == 0;
       for (const auto& ax : c.axes) known = known || ax.node == node;
       if (!known) m->fail("node", "no axis has node id " + std::to_string(node));
@@ -543,8 +545,9 @@ DaemonConfig load_daemon_config(const std::string& path) {
                               std::to_string(t.samples) + "; the fault would never fire");
       }
     };
-    check_fault(fault_maps.emcy, s.faults.emcy_node, s.faults.emcy_sample);
-    check_fault(fault_maps.glitch, s.faults.glitch_node, s.faults.glitch_sample);
+    check_fault(fault_maps.emcy, s.faults.emcy_node, s.faults.emcy_sample, s.faults.emcy_trial);
+    check_fault(fault_maps.glitch, s.faults.glitch_node, s.faults.glitch_sample,
+                s.faults.glitch_trial);
   }
 
   root.finish();

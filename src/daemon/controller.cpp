@@ -324,6 +324,10 @@ void Controller::begin_trial() {
     estimators_[j].parameter_filter().write_state(snapshot_[j].data());
     s.axes[j].bad = 0;
     s.axes[j].saturated = 0;
+    // The jump check starts from the homed position: a lost y(0) must not leave the previous
+    // trial's last sample (and index) as the reference.
+    y_prev_[j] = cfg_.axes[j].x0;
+    k_valid_[j] = 0;
   }
   set_state(Lifecycle::homing, trial_);
   master_.home(static_cast<double>(runtime::monotonic_ns()) * 1e-9);

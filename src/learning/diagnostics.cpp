@@ -102,8 +102,11 @@ bool DivergenceGuard::observe(double norm) {
     if (tripped_) reason_ = why.str();
   }
   previous_ = norm;
-  recent_.push_back(norm);
-  if (recent_.size() > 10) recent_.erase(recent_.begin());
+  // The baseline holds trials that did not grow: a growth streak must not raise its own yardstick.
+  if (streak_ == 1.0) {
+    recent_.push_back(norm);
+    if (recent_.size() > 10) recent_.erase(recent_.begin());
+  }
   return tripped_;
 }
 

@@ -16,9 +16,9 @@
 //   (a) the error is worse than doing nothing: ||e_i|| > worse_than_idle ||r - d0||, with
 //       ||r - d0|| the error of a trial with u = 0 (the nominal free response); or
 //   (b) it grew by `streak` over consecutive growing trials and stands `significance` times
-//       above the median of the last 10 trials (a divergence that starts from a converged run;
-//       the median, not the best trial, because one lucky trial made the rule fire on noise
-//       when samples went missing).
+//       above the median of the last 10 trials that did not grow (a divergence that starts from
+//       a converged run; the median, not the best trial, because one lucky trial made the rule
+//       fire on noise when samples went missing).
 
 #include <string>
 #include <vector>
@@ -50,7 +50,9 @@ struct DivergenceConfig {
   bool enabled = true;
   double worse_than_idle = 1.5;  ///< rule (a)
   double streak = 8.0;           ///< rule (b): growth over consecutive growing trials ...
-  double significance = 20.0;    ///< ... and ||e_i|| / median of the last 10 trials
+  /// ... and ||e_i|| / median of the last 10 trials. 100: trials that could not be learned from
+  /// (lost feedback) let the drift grow the error 10-30x, which is not divergence.
+  double significance = 100.0;
 };
 
 class DivergenceGuard {
