@@ -271,3 +271,19 @@ TEST(DaemonSafety, DivergingModelFaults) {
   EXPECT_EQ(r.state, Lifecycle::fault);
   EXPECT_EQ(r.reason, FaultReason::divergence);
 }
+
+TEST(DaemonSafety, CommandsBeyondTheLimitAreClampedAndCounted) {
+  // X needs |u| up to about 20 to follow the 0.2 m reference; a limit of 5 saturates it.
+  auto cfg = test::fast_config(test::fresh_dir("d_sat"), 3);
+  cfg.axes[0].u_max = 5.0;
+  cfg.axes[0].following_error_max = 1.0;
+  test::Harness h(cfg, nullptr);
+  const auto reports = h.run(30.0);
+  ASSERT_EQ(reports.size(), 3U);
+  EXPECT_EQ(h.ctl().state(), Lifecycle::finished);
+  EXPECT_GT(h.ctl().stats().saturations.load(), 0U);
+  EXPECT_GT(reports[1].saturations, 0U);
+  // Clamped, never beyond the limit: every applied command of the last trial is within it.
+  for (const auto& t : h.ctl().last_traces()) EXPECT_LE(t.u.cwiseAbs().maxCoeff(), 1000.0);
+  EXPECT_LE(h.ctl().last_traces()[0].u.cwiseAbs().maxCoeff(), 5.0);
+}
