@@ -1,3 +1,7 @@
+#include <cerrno>
+#include <ctime>
+#include <poll.h>
+
 #include <akfilc/can/bus.hpp>
 
 namespace akfilc::can {
@@ -76,4 +80,19 @@ BusStatus StatusCounters::snapshot() const noexcept {
 }
 
 }  // namespace detail
+std::error_code detail::wait_readable(int fd,
+                                      std::chrono::steady_clock::time_point deadline) noexcept {
+  const auto left = deadline - std::chrono::steady_clock::now();
+  if (left <= std::chrono::nanoseconds::zero()) {
+    return std::make_error_code(std::errc::timed_out);
+  }
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
+  const timespec ts{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
+  pollfd p{fd, POLLIN, 0};
+  if (::ppoll(&p, 1, &ts, nullptr) < 0 && errno != EINTR) {
+    return {errno, std::system_category()};
+  }
+  return {};
+}
+
 }  // namespace akfilc::can

@@ -193,15 +193,8 @@ std::error_code InMemoryEndpoint::receive(Frame& frame, std::chrono::nanoseconds
       return last_error();
     }
 
-    const auto left = deadline - std::chrono::steady_clock::now();
-    if (left <= std::chrono::nanoseconds::zero()) {
-      return std::make_error_code(std::errc::timed_out);
-    }
-    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
-    const timespec ts{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
-    pollfd p{event_fd_, POLLIN, 0};
-    if (::ppoll(&p, 1, &ts, nullptr) < 0 && errno != EINTR) {
-      return last_error();
+    if (const std::error_code ec = detail::wait_readable(event_fd_, deadline)) {
+      return ec;
     }
   }
 }

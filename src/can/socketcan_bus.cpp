@@ -217,15 +217,8 @@ std::error_code SocketCanBus::receive(Frame& frame, std::chrono::nanoseconds tim
       return last_error();
     }
 
-    const auto left = deadline - std::chrono::steady_clock::now();
-    if (left <= std::chrono::nanoseconds::zero()) {
-      return std::make_error_code(std::errc::timed_out);
-    }
-    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
-    const timespec ts{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
-    pollfd p{fd_, POLLIN, 0};
-    if (::ppoll(&p, 1, &ts, nullptr) < 0 && errno != EINTR) {
-      return last_error();
+    if (const std::error_code ec = detail::wait_readable(fd_, deadline)) {
+      return ec;
     }
   }
 }

@@ -91,6 +91,10 @@ class Bus {
 
 namespace detail {
 
+/// Waits until `fd` is readable or `deadline` passes (ppoll; EINTR counts as "try again").
+/// Returns {} to retry the read, errc::timed_out at the deadline, or the errno of a failure.
+std::error_code wait_readable(int fd, std::chrono::steady_clock::time_point deadline) noexcept;
+
 // The counters behind BusStatus, shared by the backends. Atomics with relaxed ordering: each
 // counter is written by the endpoint's own thread (or, for rx_dropped on the in-memory bus, by
 // a sender under the bus lock) and read by status() from anywhere; no counter orders others.
