@@ -56,6 +56,7 @@ trial:
   trials: 50                       # 0: run until stopped (--trials N overrides)
   max_bad_fraction: 0.05           # a trial with more rejected or missing samples is not learned
   learning_timeout: 1.0            # s at home waiting for the next input before counting it late
+  when_done: exit                  # after the trials: exit, or idle (wait at home for a start command)
 
 learning:
   q: 1000                          # Q = q I, tracking weight
@@ -107,3 +108,10 @@ realtime:
 
 logging:
   level: info                      # trace, debug, info, warn, error
+
+dds:                               # status and commands over DDS (akf-ilc-monitor, akf-ilc-ctl)
+  enabled: true
+  domain_id: 0                     # 0..232; monitors and akf-ilc-ctl use the same
+  config: dds/loopback.xml         # Cyclone XML, relative to this file; omit: Cyclone's defaults
+  traces: true                     # publish each trial's r, y, u, e per axis (akfilc/trace)
+  stats_period: 1.0                # s between loop-statistics samples

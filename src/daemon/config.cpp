@@ -416,6 +416,9 @@ DaemonConfig load_daemon_config(const std::string& path) {
         trial->number("max_bad_fraction", t.max_bad_fraction, Range::half_open(0, 1));
     t.learning_timeout =
         trial->number("learning_timeout", t.learning_timeout, Range{0, 3600, true, false});
+    t.when_done = trial->choice("when_done", "exit", {"exit", "idle"}) == "idle"
+                      ? TrialConfig::WhenDone::idle
+                      : TrialConfig::WhenDone::exit;
     trial->finish();
   }
   if (t.reference_name == "paper") {
@@ -516,6 +519,26 @@ DaemonConfig load_daemon_config(const std::string& path) {
   if (auto m = root.map("logging")) {
     c.logging.level =
         m->choice("level", c.logging.level, {"trace", "debug", "info", "warn", "error"});
+    m->finish();
+  }
+
+  if (auto m = root.map("dds")) {
+    DdsConfig& d = c.dds;
+    d.enabled = m->boolean("enabled", true);
+    // Cyclone's limit for a domain id is 232 (the port mapping of DDSI 2.x); 0xFFFFFFFF means
+    // "the default" to Cyclone and is not a choice for a file.
+    d.domain_id = static_cast<int>(m->integer("domain_id", d.domain_id, 0, 232));
+    d.config_file = m->string("config", d.config_file);
+    if (!d.config_file.empty()) {
+      std::filesystem::path xml = d.config_file;
+      if (xml.is_relative()) xml = std::filesystem::path(m->directory()) / xml;
+      std::error_code ec;
+      if (!std::filesystem::is_regular_file(xml, ec))
+        m->fail("config", "cannot read the Cyclone DDS configuration " + xml.string());
+      d.config_file = xml.lexically_normal().string();
+    }
+    d.traces = m->boolean("traces", d.traces);
+    d.stats_period = m->number("stats_period", d.stats_period, Range::closed(0.05, 3600));
     m->finish();
   }
 

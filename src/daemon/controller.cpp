@@ -1,5 +1,7 @@
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <stdexcept>
 
@@ -27,6 +29,8 @@ const char* to_string(Lifecycle s) noexcept {
       return "Fault";
     case Lifecycle::stopped:
       return "Stopped";
+    case Lifecycle::paused:
+      return "Paused";
   }
   return "?";
 }
@@ -153,6 +157,7 @@ Controller::Controller(const DaemonConfig& config, can::Bus& bus,
     persisted_ = learned_state_for(0);
   }
   next_trial_ = trial_;
+  trial_limit_ = cfg_.trial.trials > 0 ? cfg_.trial.trials : -1;
   TrialSlot& first = slots_[static_cast<std::size_t>(trial_ & 1)];
   for (std::size_t j = 0; j < n_axes_; ++j) {
     first.axes[j].input = learners_[j].input();
@@ -239,6 +244,7 @@ void Controller::loop_main() {
     const std::int64_t end = runtime::monotonic_ns();
     const std::int64_t exec = end - woke;
     stats_.exec_sum_ns.fetch_add(exec, std::memory_order_relaxed);
+    stats_.exec.add(exec);
     if (exec > stats_.exec_max_ns.load(std::memory_order_relaxed)) {
       stats_.exec_max_ns.store(exec, std::memory_order_relaxed);
     }
@@ -284,12 +290,20 @@ void Controller::tick(std::int64_t now_ns) {
   }
   switch (phase_) {
     case Phase::wait_input: {
-      if (cfg_.trial.trials > 0 && trial_ >= cfg_.trial.trials) {
-        master_.disable();
-        phase_ = Phase::stopping;
-        set_state(Lifecycle::finished, trial_);
+      if (reset_requested_.load(std::memory_order_acquire)) {
+        // Reset of learning: hand this trial's slot (and with it the estimators, which the loop
+        // does not touch at home) to the learner, once the learner has planned it.
+        TrialSlot& s = slots_[static_cast<std::size_t>(trial_ & 1)];
+        if (s.owner.load(std::memory_order_acquire) == 1 && s.trial == trial_) {
+          reset_requested_.store(false, std::memory_order_release);
+          s.reset = true;
+          s.owner.store(0, std::memory_order_release);
+          handed_.release();
+          phase_ = Phase::resetting;
+        }
         return;
       }
+      if (at_home_waiting(now_ns)) return;
       const TrialSlot& s = slots_[static_cast<std::size_t>(trial_ & 1)];
       if (s.owner.load(std::memory_order_acquire) == 1 && s.trial == trial_) {
         begin_trial();
@@ -310,11 +324,117 @@ void Controller::tick(std::int64_t now_ns) {
     case Phase::running:
       running_tick(now_s);
       break;
+    case Phase::resetting:
+      if (reset_done_.load(std::memory_order_acquire)) {
+        reset_done_.store(false, std::memory_order_relaxed);
+        trial_ = 0;
+        trial_limit_.store(0, std::memory_order_release);
+        hold_.store(true, std::memory_order_release);
+        phase_ = Phase::wait_input;
+        Event e;
+        e.type = Event::Type::learning_reset;
+        e.trial = 0;
+        events_.push(e);
+        set_state(Lifecycle::idle, 0);
+      }
+      break;
     case Phase::homing:
     case Phase::fault:
     case Phase::stopping:
       break;
   }
+}
+
+bool Controller::at_home_waiting(std::int64_t now_ns) {
+  // A start command: n more trials from here. The loop applies it (not the caller), so that the
+  // limit, the pause and the hold change together and at home.
+  if (const std::int64_t n = start_request_.exchange(0, std::memory_order_acq_rel); n > 0) {
+    trial_limit_.store(trial_ + n, std::memory_order_release);
+    pause_.store(false, std::memory_order_release);
+    hold_.store(false, std::memory_order_release);
+  }
+  const std::int64_t limit = trial_limit_.load(std::memory_order_acquire);
+  const bool done = limit >= 0 && trial_ >= limit;
+  const bool hold = hold_.load(std::memory_order_acquire);
+  if (done && !hold && cfg_.trial.when_done == TrialConfig::WhenDone::exit) {
+    master_.disable();
+    phase_ = Phase::stopping;
+    set_state(Lifecycle::finished, trial_);
+    return true;
+  }
+  Lifecycle want = Lifecycle::running;
+  if (hold) {
+    want = Lifecycle::idle;
+  } else if (done) {
+    want = Lifecycle::finished;
+  } else if (pause_.load(std::memory_order_acquire)) {
+    want = Lifecycle::paused;
+  } else {
+    return false;
+  }
+  if (state() != want) set_state(want, trial_);
+  // Waiting on purpose is not learning being late.
+  wait_since_ns_ = now_ns;
+  late_reported_ = false;
+  return true;
+}
+
+CommandResult Controller::request_start(std::int64_t n) {
+  if (n <= 0 || n > 100000000) return {false, "start needs a number of trials in 1..100000000"};
+  if (done() || stop_requested_.load(std::memory_order_acquire))
+    return {false, "the daemon is stopping"};
+  const Lifecycle s = state();
+  switch (s) {
+    case Lifecycle::idle:
+    case Lifecycle::finished:
+    case Lifecycle::paused:
+      break;
+    case Lifecycle::fault:
+      return {false, "in Fault: the drives are disabled"};
+    case Lifecycle::homing:
+    case Lifecycle::running:
+    case Lifecycle::learning:
+      return {false, "a run is in progress (trial " + std::to_string(next_trial()) +
+                         "): pause it, or wait until it is finished"};
+    default:
+      return {false, std::string("not ready (") + to_string(s) + ")"};
+  }
+  if (reset_requested_.load(std::memory_order_acquire))
+    return {false, "a reset of learning is in progress"};
+  start_request_.store(n, std::memory_order_release);
+  return {true, "starting " + std::to_string(n) + " trial(s)"};
+}
+
+CommandResult Controller::request_pause() {
+  if (done() || stop_requested_.load(std::memory_order_acquire))
+    return {false, "the daemon is stopping"};
+  const Lifecycle s = state();
+  if (s == Lifecycle::fault) return {false, "in Fault: nothing to pause"};
+  if (s == Lifecycle::finished) return {false, "the run is finished: nothing to pause"};
+  if (pause_.exchange(true, std::memory_order_acq_rel)) return {true, "already paused"};
+  return {true, s == Lifecycle::running || s == Lifecycle::homing
+                    ? "pausing after trial " + std::to_string(next_trial())
+                    : std::string("paused at home")};
+}
+
+CommandResult Controller::request_resume() {
+  if (done() || stop_requested_.load(std::memory_order_acquire))
+    return {false, "the daemon is stopping"};
+  if (!pause_.exchange(false, std::memory_order_acq_rel)) return {false, "not paused"};
+  return {true, "resuming"};
+}
+
+CommandResult Controller::request_reset_learning() {
+  if (done() || stop_requested_.load(std::memory_order_acquire))
+    return {false, "the daemon is stopping"};
+  const Lifecycle s = state();
+  if (s != Lifecycle::idle && s != Lifecycle::paused && s != Lifecycle::finished) {
+    return {false, std::string("only at home (Idle, Paused or Finished), not in ") + to_string(s) +
+                       ": pause first"};
+  }
+  if (reset_requested_.exchange(true, std::memory_order_acq_rel))
+    return {false, "a reset of learning is already in progress"};
+  return {true, "learning reset to the nominal models at trial 0; waiting for a start command"};
 }
 
 void Controller::begin_trial() {
@@ -423,6 +543,7 @@ void Controller::end_trial() {
   }
   s.learnable = learnable;
   s.overruns = stats_.overruns.load(std::memory_order_relaxed) - overruns_at_start_;
+  s.end_realtime_ns = runtime::realtime_ns();
   if (hooks_.trial_finished != nullptr) hooks_.trial_finished();
   s.owner.store(0, std::memory_order_release);
   handed_.release();
@@ -470,11 +591,16 @@ void Controller::learner_main() {
       if (loop_done_.load(std::memory_order_acquire)) break;
       continue;
     }
+    if (s.reset) {
+      reset_learning_on_learner(s, trial, filter_good, sf_good);
+      continue;
+    }
     TrialSlot& next = slots_[static_cast<std::size_t>((trial + 1) & 1)];
     TrialReport rep;
     rep.trial = trial;
     rep.learned = s.learnable;
     rep.overruns = s.overruns;
+    rep.end_realtime_ns = s.end_realtime_ns;
     bool diverged = false;
     for (std::size_t j = 0; j < n_axes_; ++j) {
       AxisSlot& a = s.axes[j];
@@ -483,16 +609,27 @@ void Controller::learner_main() {
       Eigen::VectorXd e = r - yy.tail(N_);
       Eigen::VectorXd e_meas = r - a.y.tail(N_);
       double sum = 0.0;
+      double sum_sq = 0.0;
+      double max_abs = 0.0;
       int n_valid = 0;
       for (int k = 0; k < N_; ++k) {
         if (a.valid[static_cast<std::size_t>(k) + 1] == 0) {
           e(k) = 0.0;  // learn only from valid samples
         } else {
-          sum += std::abs(e_meas(k));
+          const double m = std::abs(e_meas(k));
+          sum += m;
+          sum_sq += m * m;
+          max_abs = std::max(max_abs, m);
           ++n_valid;
         }
       }
-      rep.mae.push_back(n_valid > 0 ? sum / n_valid : std::numeric_limits<double>::quiet_NaN());
+      constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+      rep.mae.push_back(n_valid > 0 ? sum / n_valid : kNaN);
+      AxisReport ar;
+      ar.rms = n_valid > 0 ? std::sqrt(sum_sq / n_valid) : kNaN;
+      ar.max_error = n_valid > 0 ? max_abs : kNaN;
+      ar.bad_samples = a.bad;
+      ar.saturations = a.saturated;
       rep.bad_samples += a.bad;
       rep.saturations += a.saturated;
       if (s.learnable) {
@@ -508,6 +645,15 @@ void Controller::learner_main() {
         }
         const LearnOutcome out = learners_[j].learn(e, est);
         rep.solve_ms += out.solve_seconds * 1e3;
+        ar.solve_ms = out.solve_seconds * 1e3;
+        ar.contraction = out.contraction;
+        const int np = cfg_.axes[j].nominal.parameter_count();
+        for (int p = 0; p < np; ++p) {
+          ar.theta.push_back(a.filter_end[static_cast<std::size_t>(p)]);
+          // P is stored column-major after theta: its diagonal is at np + p (np + 1).
+          const double var = a.filter_end[static_cast<std::size_t>(np + p * (np + 1))];
+          ar.theta_std.push_back(std::sqrt(std::max(var, 0.0)));
+        }
         rep.predictor.push_back(out.predictor);
         if (out.diverged) diverged = true;
         filter_good[j] = a.filter_end;
@@ -519,13 +665,14 @@ void Controller::learner_main() {
         next.axes[j].input = a.input;
         next.axes[j].prior = a.prior;
       }
+      rep.axes.push_back(std::move(ar));
     }
     {
       std::lock_guard<std::mutex> lock(slow_mutex_);
       traces_.clear();
       for (std::size_t j = 0; j < n_axes_; ++j) {
         const AxisSlot& a = s.axes[j];
-        traces_.push_back({reference_[j], a.y, a.yf, a.applied});
+        traces_.push_back({trial, reference_[j], a.y, a.yf, a.applied});
       }
     }
     if (diverged) {
@@ -564,6 +711,57 @@ void Controller::learner_main() {
     reports_.push_back(rep);
     ++trial;
   }
+}
+
+void Controller::reset_learning_on_learner(TrialSlot& handed, std::int64_t& trial,
+                                           std::vector<std::vector<double>>& filter_good,
+                                           std::vector<std::array<double, 2>>& sf_good) {
+  // The loop waits at home (Phase::resetting) and touches neither the estimators nor the slots
+  // until reset_done_: both are the learner's until then.
+  const LearnerConfig lc = learner_config(cfg_);
+  for (std::size_t j = 0; j < n_axes_; ++j) {
+    const AxisConfig& a = cfg_.axes[j];
+    learners_[j] = AxisLearner(a.nominal, a.x0, reference_[j].tail(N_), lc);
+    estimators_[j] =
+        AxisEstimator(a.nominal, a.x0, cfg_.learning.filter, cfg_.learning.state_filter);
+  }
+  persistence::LearningState st = learned_state_for(0);
+  for (std::size_t j = 0; j < n_axes_; ++j) {
+    filter_good[j] = st.axes[j].get("filter");
+    const auto& sf = st.axes[j].get("state_filter");
+    sf_good[j] = {sf[0], sf[1]};
+  }
+  // The old state is kept aside (as --reset-learning does), then the fresh one written.
+  std::string error;
+  try {
+    const std::string path = persistence::state_path(cfg_.state_dir);
+    std::error_code ec;
+    if (std::filesystem::exists(path, ec)) {
+      std::filesystem::rename(
+          path, path + ".reset-" + std::to_string(runtime::realtime_ns() / 1000000000), ec);
+      if (ec) error = "cannot move " + path + " aside: " + ec.message();
+    }
+    if (error.empty()) persistence::save_state(cfg_.state_dir, st);
+  } catch (const std::exception& ex) {
+    error = ex.what();
+  }
+  handed.reset = false;
+  TrialSlot& first = slots_[0];
+  for (std::size_t j = 0; j < n_axes_; ++j) {
+    first.axes[j].input = learners_[j].input();
+    learners_[j].prior().to_theta(first.axes[j].prior.data());
+  }
+  first.trial = 0;
+  trial = 0;
+  {
+    std::lock_guard<std::mutex> lock(slow_mutex_);
+    persisted_ = std::move(st);
+    traces_.clear();
+    if (!error.empty()) persist_errors_.push_back(error);
+  }
+  next_trial_.store(0, std::memory_order_release);
+  first.owner.store(1, std::memory_order_release);
+  reset_done_.store(true, std::memory_order_release);
 }
 
 bool Controller::pop_report(TrialReport& r) {

@@ -26,16 +26,16 @@ struct AxisConfig {
   double command_step = 1e-5;        ///< drive-command units per count
   double u_max = 1e3;                ///< input saturation |u| <= u_max (clamped and counted)
   double following_error_max = 0.3;  ///< |r - y| above this: quick stop, Fault [m]
-  double max_step = 0.01;            ///< a position change beyond this in one sample is impossible [m]
-  double x0 = 0.0;                   ///< homed position [m]
-  ArxModel nominal;                  ///< the controller's model (orders na, nb and coefficients)
+  double max_step = 0.01;  ///< a position change beyond this in one sample is impossible [m]
+  double x0 = 0.0;         ///< homed position [m]
+  ArxModel nominal;        ///< the controller's model (orders na, nb and coefficients)
 };
 
 enum class BusBackend { socketcan, simulated };
 
 struct BusConfig {
   BusBackend backend = BusBackend::simulated;
-  std::string interface = "can0";  ///< socketcan only
+  std::string interface = "can0";   ///< socketcan only
   double heartbeat_timeout = 0.25;  ///< s without a heartbeat: the drive is lost
   double bring_up_timeout = 5.0;    ///< s to reach Operation enabled
   /// simulated only: the in-process drives (plants from a scenario, the daemon's node ids and
@@ -44,13 +44,17 @@ struct BusConfig {
 };
 
 struct TrialConfig {
-  int samples = 200;         ///< N
-  double period = 0.01;      ///< Ts [s] (100 Hz); down to 1 ms
+  int samples = 200;                     ///< N
+  double period = 0.01;                  ///< Ts [s] (100 Hz); down to 1 ms
   std::string reference_name = "paper";  ///< "paper" or the CSV file
-  Reference reference;       ///< (N + 1) x axes
-  int trials = 50;           ///< 0: run until stopped
+  Reference reference;                   ///< (N + 1) x axes
+  int trials = 50;                       ///< 0: run until stopped
   double max_bad_fraction = 0.05;  ///< a trial with more rejected/missing samples is not learned
-  double learning_timeout = 1.0;   ///< s the loop waits at home for the next input before counting it late
+  double learning_timeout =
+      1.0;  ///< s the loop waits at home for the next input before counting it late
+  /// After the planned trials: exit (the process ends, status 0) or idle (the drives stay
+  /// enabled at home and the daemon waits for a start command over DDS).
+  enum class WhenDone { exit, idle } when_done = WhenDone::exit;
 };
 
 struct LearningConfig {
@@ -75,8 +79,17 @@ struct LoggingConfig {
   std::string level = "info";  ///< trace, debug, info, warn, error
 };
 
+/// Status and commands over DDS (Eclipse Cyclone DDS; src/dds, src/ops).
+struct DdsConfig {
+  bool enabled = false;
+  int domain_id = 0;          ///< 0..232
+  std::string config_file;    ///< Cyclone XML (absolute after loading); empty: Cyclone's defaults
+  bool traces = true;         ///< publish each trial's r, y, u, e per axis
+  double stats_period = 1.0;  ///< s between loop-statistics samples
+};
+
 struct DaemonConfig {
-  std::string file;                  ///< where it was loaded from
+  std::string file;  ///< where it was loaded from
   std::string machine_id = "gantry-1";
   std::vector<AxisConfig> axes;
   BusConfig bus;
@@ -85,6 +98,7 @@ struct DaemonConfig {
   RealtimeConfig realtime;
   std::string state_dir = "/var/lib/akf-ilc";
   LoggingConfig logging;
+  DdsConfig dds;
 };
 
 /// Loads and validates. Throws ConfigError (file, line, key) for every problem, ReferenceError

@@ -57,7 +57,8 @@ enum class Lifecycle : std::uint8_t {
   learning,
   finished,
   fault,
-  stopped
+  stopped,
+  paused,  ///< at home, drives enabled: a pause command holds the next trial until resume
 };
 const char* to_string(Lifecycle s) noexcept;
 
@@ -81,7 +82,8 @@ struct Event {
     fault,
     realtime,
     learning_late,
-    trial_rejected
+    trial_rejected,
+    learning_reset
   } type = Type::state;
   Lifecycle state = Lifecycle::init;
   FaultReason reason = FaultReason::none;
@@ -93,8 +95,21 @@ struct Event {
 };
 
 /// One trial's results, as the learning thread reports them (and the daemon prints).
+struct AxisReport {
+  double rms = 0.0;               ///< of r - y over the valid samples [m]
+  double max_error = 0.0;         ///< max |r - y| over the valid samples [m]
+  std::vector<double> theta;      ///< end-of-trial parameter estimate (empty: not learned)
+  std::vector<double> theta_std;  ///< its standard deviations
+  double contraction = 0.0;       ///< of the law planned for the next trial
+  double solve_ms = 0.0;
+  std::uint32_t bad_samples = 0;  ///< missing or rejected
+  std::uint32_t saturations = 0;
+};
+
 struct TrialReport {
   std::int64_t trial = 0;
+  std::int64_t end_realtime_ns = 0;  ///< CLOCK_REALTIME when the trial's last sample was taken
+  std::vector<AxisReport> axes;
   bool learned = true;
   std::vector<double> mae;  ///< per axis
   std::vector<std::string> predictor;
@@ -111,6 +126,12 @@ struct LoopHooks {
   void (*trial_finished)() = nullptr;
 };
 
+/// The answer to an operator's command (DDS, akf-ilc-ctl): accepted, or rejected and why.
+struct CommandResult {
+  bool accepted = false;
+  std::string reason;
+};
+
 class Controller {
  public:
   /// `restored`: the persisted state to resume from (its next_trial and inputs), or nullptr.
@@ -123,6 +144,22 @@ class Controller {
   void start();
   /// Finish the sample, quick-stop and disable the drives; the learner finishes persisting.
   void request_stop() noexcept { stop_requested_.store(true, std::memory_order_release); }
+
+  // Operators' commands (from any thread but the loop's; they only set atomics the loop reads at
+  // home between trials, so none of them can disturb a trial in progress).
+  /// Run n more trials from the next one; only at home (Idle, Finished, Paused).
+  CommandResult request_start(std::int64_t n);
+  /// Hold at home after the trial in progress (or at once, between trials).
+  CommandResult request_pause();
+  CommandResult request_resume();
+  /// Forget what was learned: back to the nominal models and u_0 = 0 at trial 0, the old state
+  /// file kept aside; only at home. Afterwards the daemon waits (Idle) for a start command.
+  CommandResult request_reset_learning();
+  /// The trial before which the run ends (-1: until stopped).
+  std::int64_t trials_planned() const noexcept {
+    return trial_limit_.load(std::memory_order_acquire);
+  }
+  bool pause_requested() const noexcept { return pause_.load(std::memory_order_acquire); }
   /// Joins both threads (after Finished, Fault or a stop).
   void join();
 
@@ -141,6 +178,7 @@ class Controller {
   bool pop_persist_error(std::string& e);
   /// Traces of the last completed trial (for CSV): [axis] r, y, y^, u.
   struct Trace {
+    std::int64_t trial = -1;
     Eigen::VectorXd r, y, yf, u;
   };
   std::vector<Trace> last_traces() const;
@@ -167,10 +205,12 @@ class Controller {
     std::atomic<int> owner{0};  // 0: learner, 1: loop
     std::int64_t trial = 0;
     bool learnable = true;
+    bool reset = false;  // handed to the learner to reset learning, not to learn
+    std::int64_t end_realtime_ns = 0;
     std::uint64_t overruns = 0;
     std::vector<AxisSlot> axes;
   };
-  enum class Phase : std::uint8_t { wait_input, homing, running, fault, stopping };
+  enum class Phase : std::uint8_t { wait_input, homing, running, resetting, fault, stopping };
 
   void loop_main();
   void learner_main();
@@ -178,6 +218,10 @@ class Controller {
   void begin_trial();
   void running_tick(double now_s);
   void end_trial();
+  bool at_home_waiting(std::int64_t now_ns);
+  void reset_learning_on_learner(TrialSlot& handed, std::int64_t& trial,
+                                 std::vector<std::vector<double>>& filter_good,
+                                 std::vector<std::array<double, 2>>& sf_good);
   void enter_fault(FaultReason r, int axis, std::uint16_t code, double value);
   void set_state(Lifecycle s, std::int64_t trial) noexcept;
   persistence::LearningState learned_state_for(std::int64_t next_trial) const;
@@ -213,6 +257,13 @@ class Controller {
   std::atomic<bool> loop_done_{false};
   std::atomic<bool> learner_fault_{false};
   std::atomic<std::int64_t> next_trial_{0};
+  // commands (slow side -> loop)
+  std::atomic<std::int64_t> trial_limit_{-1};
+  std::atomic<std::int64_t> start_request_{0};  // n more trials, applied by the loop at home
+  std::atomic<bool> pause_{false};
+  std::atomic<bool> hold_{false};  // wait for a start command (after a reset of learning)
+  std::atomic<bool> reset_requested_{false};
+  std::atomic<bool> reset_done_{false};
   runtime::LoopStats stats_;
   runtime::SpscRing<Event, 256> events_;
 

@@ -15,6 +15,7 @@ namespace akfilc::runtime {
 class LatencyHistogram {
  public:
   static constexpr std::size_t kBins = 1000 + 900 + 900 + 1;
+  using Bins = std::array<std::uint64_t, kBins>;
 
   void add(std::int64_t ns) noexcept {
     bins_[bin(ns)].fetch_add(1, std::memory_order_relaxed);
@@ -36,6 +37,30 @@ class LatencyHistogram {
       if (seen >= target) return upper_us(b);
     }
     return upper_us(kBins - 1);
+  }
+  /// A copy of the counts (relaxed reads: a sample added meanwhile may or may not be in it).
+  void copy_to(Bins& out) const noexcept {
+    for (std::size_t b = 0; b < kBins; ++b) out[b] = bins_[b].load(std::memory_order_relaxed);
+  }
+  /// Quantile q of counts such as the difference of two copies (a window of the loop's life).
+  static double quantile_us(const Bins& bins, double q) noexcept {
+    std::uint64_t n = 0;
+    for (const auto c : bins) n += c;
+    if (n == 0) return 0.0;
+    const auto target = static_cast<std::uint64_t>(q * static_cast<double>(n - 1)) + 1;
+    std::uint64_t seen = 0;
+    for (std::size_t b = 0; b < kBins; ++b) {
+      seen += bins[b];
+      if (seen >= target) return upper_us(b);
+    }
+    return upper_us(kBins - 1);
+  }
+  /// The upper edge of the highest non-empty bin of `bins` (0 when empty).
+  static double max_us(const Bins& bins) noexcept {
+    for (std::size_t b = kBins; b-- > 0;) {
+      if (bins[b] != 0) return upper_us(b);
+    }
+    return 0.0;
   }
   void reset() noexcept {
     for (auto& b : bins_) b.store(0, std::memory_order_relaxed);
@@ -64,6 +89,7 @@ class LatencyHistogram {
 
 struct LoopStats {
   LatencyHistogram wakeup;
+  LatencyHistogram exec;  ///< execution time per tick (for windows; exec_max_ns is exact)
   std::atomic<std::uint64_t> cycles{0};
   std::atomic<std::uint64_t> overruns{0};          ///< ticks that ended after the next deadline
   std::atomic<std::uint64_t> missing_feedback{0};  ///< samples whose TPDO did not arrive in time

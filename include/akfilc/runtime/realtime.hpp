@@ -41,6 +41,12 @@ inline std::int64_t monotonic_ns() noexcept {
   clock_gettime(CLOCK_MONOTONIC, &t);
   return to_ns(t);
 }
+/// Wall-clock time (CLOCK_REALTIME): for stamps compared across processes (status latency).
+inline std::int64_t realtime_ns() noexcept {
+  timespec t{};
+  clock_gettime(CLOCK_REALTIME, &t);
+  return to_ns(t);
+}
 
 /// Sleeps until the absolute CLOCK_MONOTONIC time `deadline_ns` (EINTR is retried).
 void sleep_until_ns(std::int64_t deadline_ns) noexcept;

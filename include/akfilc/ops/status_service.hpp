@@ -1,0 +1,81 @@
+#pragma once
+// The daemon's DDS side (issue 5): one ordinary thread that owns every DDS call of akf-ilcd.
+//
+//   main thread --post_state / post_trial--> [bounded queue] --> DDS thread --> dds_write
+//   loop thread --relaxed atomics (LoopStats)-------------------> DDS thread (every stats_period)
+//   akfilc/command --> DDS thread: validate, de-duplicate, rate-limit --> CommandHandler --> reply
+//
+// The loop thread never calls DDS and is never called by it: statistics are read from its
+// atomics. post_* never wait for the network (they queue and wake the thread; a full queue drops
+// the oldest trace first). Commands are answered on akfilc/command_reply with accepted or
+// rejected and why; a command for another machine id is ignored (it is another daemon's).
+
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <akfilc/daemon/config.hpp>
+#include <akfilc/daemon/controller.hpp>
+#include <akfilc/runtime/loop_stats.hpp>
+
+namespace akfilc::ops {
+
+/// The controller's state as the monitor sees it.
+struct StateSnapshot {
+  daemon::Lifecycle state = daemon::Lifecycle::init;
+  std::int64_t trial = 0;
+  std::int64_t trials_planned = -1;
+  bool paused = false;
+  daemon::FaultReason fault = daemon::FaultReason::none;
+  int fault_axis = -1;
+  std::uint16_t emcy_code = 0;
+  double fault_value = 0.0;
+};
+
+enum class CommandKind : std::uint8_t { start, pause, resume, stop, reset_learning, reset_fault };
+
+struct Command {
+  CommandKind kind = CommandKind::stop;
+  std::int64_t trials = 0;  ///< start only
+  std::string sender;
+  std::string request_id;
+};
+
+/// Runs on the DDS thread: must decide quickly and never block on the loop.
+using CommandHandler = std::function<daemon::CommandResult(const Command&)>;
+
+struct ServiceCounters {
+  std::uint64_t commands = 0;           ///< answered (accepted or rejected)
+  std::uint64_t commands_rejected = 0;  ///< of those, rejected (invalid, refused, rate-limited)
+  std::uint64_t duplicates = 0;         ///< a request id seen before: the old reply re-sent
+  std::uint64_t dropped = 0;            ///< samples dropped because the queue was full
+  std::uint64_t written = 0;            ///< samples written
+};
+
+class StatusService {
+ public:
+  /// Creates the participant, topics, writers and the command reader (throws dds::DdsError with
+  /// the configuration file named when Cyclone refuses), then starts the thread.
+  StatusService(const daemon::DaemonConfig& config, const runtime::LoopStats& stats,
+                CommandHandler handler, std::string version);
+  ~StatusService();  ///< writes what is queued, waits briefly for acknowledgements, stops
+  StatusService(const StatusService&) = delete;
+  StatusService& operator=(const StatusService&) = delete;
+
+  void post_state(const StateSnapshot& s);
+  /// A completed trial: its status per axis, the loop statistics, and (if dds.traces) its trace.
+  void post_trial(const daemon::TrialReport& r, std::vector<daemon::Controller::Trace> traces);
+  ServiceCounters counters() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace akfilc::ops
