@@ -36,3 +36,12 @@ if(AKFILC_BUILD_TESTS)
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()
+
+# --- Installation and Debian package (tools/package/, tools/test-package) ---------------------
+# Kept last: the install rules of the configuration and documentation, then CPack's DEB
+# generator over everything installed above. Build the package from a folder configured with
+# -DCMAKE_INSTALL_PREFIX=/usr (its configuration then lands in /etc/akf-ilc, and akf-ilcd's
+# compiled-in default is /etc/akf-ilc/akf-ilcd.yaml): see tools/package/Packaging.cmake.
+include(tools/package/Install.cmake)
+include(tools/package/Packaging.cmake)
+# --- end installation and Debian package -------------------------------------------------------
