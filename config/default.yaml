@@ -110,7 +110,7 @@ logging:
   level: info                      # trace, debug, info, warn, error
 
 dds:                               # status and commands over DDS (akf-ilc-monitor, akf-ilc-ctl)
-  enabled: true
+  enabled: true                    # false: no DDS at all (no status, no commands)
   domain_id: 0                     # 0..232; monitors and akf-ilc-ctl use the same
   config: dds/loopback.xml         # Cyclone XML, relative to this file; omit: Cyclone's defaults
   traces: true                     # publish each trial's r, y, u, e per axis (akfilc/trace)

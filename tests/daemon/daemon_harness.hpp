@@ -13,6 +13,7 @@
 #include <akfilc/daemon/config.hpp>
 #include <akfilc/daemon/controller.hpp>
 #include <akfilc/drive/drive_sim.hpp>
+#include <akfilc/runtime/realtime.hpp>
 
 namespace akfilc::test {
 
@@ -24,7 +25,10 @@ inline daemon::DaemonConfig fast_config(const std::string& state_dir, int trials
   c.trial.period = 0.001;
   c.trial.trials = trials;
   c.state_dir = state_dir;
-  c.realtime.priority = 0;  // tests run as ordinary threads
+  // SCHED_FIFO where permitted (root, CI), as the daemon runs: at 1 kHz on a loaded 2-core machine
+  // ordinary threads miss ticks, which these tests would count as missing feedback. Refused
+  // (no CAP_SYS_NICE): ordinary threads, and the timing-sensitive bounds may then be missed.
+  c.realtime.priority = 20;
   c.realtime.lock_memory = false;
   return c;
 }
@@ -43,7 +47,11 @@ class Harness {
     drive::DriveSimConfig sc = cfg.bus.simulation;
     sc.first_trial = static_cast<int>(restored != nullptr ? restored->next_trial : 0);
     sim_ = std::make_unique<drive::DriveSimulator>(sc);
-    sim_thread_ = std::thread([this] { sim_->run(*sim_ep_, stop_); });
+    sim_thread_ = std::thread([this, prio = cfg.realtime.priority] {
+      // The drives answer each SYNC at once on a real bus: just below the loop's priority.
+      if (prio > 1) runtime::apply_realtime({prio - 1, -1, false});
+      sim_->run(*sim_ep_, stop_);
+    });
     spy_thread_ = std::thread([this] {
       can::Frame f;
       while (!stop_) {

@@ -3,6 +3,7 @@
 // files derived from the shipped ones by text replacement, the child's stdout and stderr in
 // files, its log parsed for trial lines, waits with timeouts.
 
+#include <algorithm>
 #include <chrono>
 #include <fcntl.h>
 #include <filesystem>
@@ -93,8 +94,10 @@ inline std::string derived_config(const std::string& dir, const std::string& nam
 /// profile in 50 samples steps up to 0.025 m per sample: max_step (a safety limit, not in the
 /// learning hash) goes from 0.01 to 0.05 on both axes, or the loader refuses the reference; and
 /// the (disabled) EMCY injection's sample 100 becomes 10, or the loader refuses it as beyond N.
+/// DDS is off unless `dds_domain` >= 0 (then on that domain, loopback only): tests that run in
+/// parallel must not share a domain.
 inline std::string fast_default_config(const std::string& dir, const std::string& state_dir,
-                                       int trials, Replacements extra = {}) {
+                                       int trials, Replacements extra = {}, int dds_domain = -1) {
   std::string text =
       replace_all(slurp(source_path("config/default.yaml")), "max_step: 0.01 ", "max_step: 0.05 ");
   Replacements r{{"state_dir: out/state", "state_dir: " + state_dir},
@@ -102,7 +105,11 @@ inline std::string fast_default_config(const std::string& dir, const std::string
                  {"period: 0.01 ", "period: 0.002 "},
                  {"trials: 50", "trials: " + std::to_string(trials)},
                  {"lock_memory: true", "lock_memory: false"},
-                 {"emcy: {trial: -1, sample: 100,", "emcy: {trial: -1, sample: 10,"}};
+                 {"emcy: {trial: -1, sample: 100,", "emcy: {trial: -1, sample: 10,"},
+                 {"config: dds/loopback.xml", "config: " + source_path("config/dds/loopback.xml")},
+                 {"domain_id: 0 ", "domain_id: " + std::to_string(std::max(dds_domain, 0)) + " "}};
+  if (dds_domain < 0)
+    r.push_back({"enabled: true                    # false: no DDS", "enabled: false # no DDS"});
   r.insert(r.end(), extra.begin(), extra.end());
   for (const auto& [from, to] : r) text = replace_unique(std::move(text), from, to);
   const std::string path = (fs::path(dir) / "akf-ilcd.yaml").string();
