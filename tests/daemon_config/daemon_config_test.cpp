@@ -538,6 +538,14 @@ std::vector<BrokenCase> broken_cases() {
       {"log_level", "logging: {level: verbose}\n", "logging.level"},
       {"empty_state_dir", "state_dir: ''\n", "state_dir"},
       {"machine_id_spaces", "machine_id: 'gantry one'\n", "machine_id"},
+      {"when_done_bad", "trial: {when_done: stay}\n", "trial.when_done"},
+      // dds
+      {"dds_domain_negative", "dds: {domain_id: -1}\n", "dds.domain_id"},
+      {"dds_domain_too_big", "dds: {domain_id: 233}\n", "dds.domain_id"},
+      {"dds_missing_xml", "dds: {config: nowhere.xml}\n", "dds.config"},
+      {"dds_enabled_not_bool", "dds: {enabled: sometimes}\n", "dds.enabled"},
+      {"dds_stats_period_zero", "dds: {stats_period: 0}\n", "dds.stats_period"},
+      {"dds_unknown_key", "dds: {domain: 3}\n", "dds.domain"},
       // reference CSV problems: ReferenceError naming the key and the CSV's file and line
       {"unreadable_csv",
        "trial: {reference: missing.csv}\n",
