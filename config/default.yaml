@@ -56,6 +56,7 @@ trial:
   trials: 50                       # 0: run until stopped (--trials N overrides)
   max_bad_fraction: 0.05           # a trial with more rejected or missing samples is not learned
   learning_timeout: 1.0            # s at home waiting for the next input before counting it late
+  autostart: true                  # false: bring the drives up and wait at home for a start command
   when_done: exit                  # after the trials: exit, or idle (wait at home for a start command)
 
 learning:

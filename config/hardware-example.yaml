@@ -46,9 +46,12 @@ trial:
   samples: 200                     # N
   period: 0.01                     # Ts [s]: must be the period the model was identified at
   reference: paper                 # or a CSV file relative to this file (k = 0..N, one column per axis)
-  trials: 0                        # run until stopped (systemctl stop sends SIGTERM)
+  trials: 0                        # with autostart: run until stopped (systemctl stop sends SIGTERM)
   max_bad_fraction: 0.02           # stricter on real drives: a noisy trial is not learned from
   learning_timeout: 1.0            # s at home waiting for the next input
+  autostart: false                 # a service must not move the machine at boot: the drives are
+                                   # enabled at home and wait for `akf-ilc-ctl start N`
+  when_done: idle                  # after a start N, wait at home for the next command
 
 learning:
   q: 1000                          # tracking weight; lower q for gentler updates on a new machine
@@ -70,3 +73,11 @@ realtime:
 
 logging:
   level: info                      # journald; debug logs every transition and limit event
+
+dds:                               # status (akf-ilc-monitor) and commands (akf-ilc-ctl)
+  enabled: true
+  domain_id: 0                     # one domain per shop floor; machine_id tells gantries apart
+  config: dds/loopback.xml         # monitors on this controller only; for the shop-floor network,
+                                   # a copy naming the interface (and DDS Security: tools/make-dds-pki)
+  traces: true
+  stats_period: 1.0

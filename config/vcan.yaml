@@ -50,6 +50,7 @@ trial:
   trials: 50                       # 0: until stopped
   max_bad_fraction: 0.05           # more bad samples: the trial is not learned from
   learning_timeout: 1.0            # s waiting at home for the next input
+  when_done: exit                  # idle: wait at home for `akf-ilc-ctl start N`
 
 learning:                          # the defaults of docs/configuration.md (as config/default.yaml)
   q: 1000
@@ -66,3 +67,10 @@ realtime:
 
 logging:
   level: info
+
+dds:                               # status and commands on loopback (akf-ilc-monitor, akf-ilc-ctl)
+  enabled: true
+  domain_id: 0
+  config: dds/loopback.xml
+  traces: true
+  stats_period: 1.0

@@ -419,6 +419,7 @@ DaemonConfig load_daemon_config(const std::string& path) {
     t.when_done = trial->choice("when_done", "exit", {"exit", "idle"}) == "idle"
                       ? TrialConfig::WhenDone::idle
                       : TrialConfig::WhenDone::exit;
+    t.autostart = trial->boolean("autostart", t.autostart);
     trial->finish();
   }
   if (t.reference_name == "paper") {

@@ -158,6 +158,11 @@ Controller::Controller(const DaemonConfig& config, can::Bus& bus,
   }
   next_trial_ = trial_;
   trial_limit_ = cfg_.trial.trials > 0 ? cfg_.trial.trials : -1;
+  if (!cfg_.trial.autostart) {
+    // Wait at home for an operator's start: nothing planned yet.
+    trial_limit_ = trial_;
+    hold_ = true;
+  }
   TrialSlot& first = slots_[static_cast<std::size_t>(trial_ & 1)];
   for (std::size_t j = 0; j < n_axes_; ++j) {
     first.axes[j].input = learners_[j].input();

@@ -135,3 +135,23 @@ TEST(DaemonCommands, ResetLearningGoesBackToTrialZeroAndWaitsForStart) {
   }
   EXPECT_FALSE(h.ctl().request_resume().accepted) << "not paused";
 }
+
+TEST(DaemonCommands, WithoutAutostartTheDrivesWaitEnabledAtHomeForAStart) {
+  auto cfg = test::fast_config(test::fresh_dir("cmd_autostart"), 50);
+  cfg.trial.autostart = false;  // as the installed service configuration
+  test::Harness h(cfg, nullptr);
+  h.ctl().start();
+  ASSERT_TRUE(wait_for(h, [&] { return h.ctl().state() == Lifecycle::idle; }));
+  const std::size_t bring_up_syncs = syncs(h.frames());         // bring-up reads the drives' state
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));  // two trials' worth of time
+  h.drain();
+  EXPECT_EQ(h.ctl().state(), Lifecycle::idle);
+  EXPECT_EQ(syncs(h.frames()), bring_up_syncs) << "the machine moved without a start command";
+  EXPECT_EQ(h.ctl().trials_planned(), 0);
+  ASSERT_TRUE(h.ctl().request_start(2).accepted);
+  // when_done: exit (the default): the two trials, then the daemon ends.
+  const auto reports = h.wait(20.0);
+  ASSERT_EQ(reports.size(), 2U);
+  EXPECT_EQ(h.ctl().state(), Lifecycle::finished);
+  EXPECT_EQ(syncs(h.frames()), bring_up_syncs + 2U * 201U);
+}

@@ -55,6 +55,9 @@ struct TrialConfig {
   /// After the planned trials: exit (the process ends, status 0) or idle (the drives stay
   /// enabled at home and the daemon waits for a start command over DDS).
   enum class WhenDone { exit, idle } when_done = WhenDone::exit;
+  /// false: after bring-up the drives wait enabled at home (Idle) for a start command; a service
+  /// must not set a machine in motion because it (re)started.
+  bool autostart = true;
 };
 
 struct LearningConfig {
