@@ -30,6 +30,7 @@ find_package(Threads REQUIRED)
 include(GNUInstallDirs)
 
 add_subdirectory(src)
+add_subdirectory(systemd)
 
 if(AKFILC_BUILD_TESTS)
   enable_testing()

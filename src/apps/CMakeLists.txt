@@ -12,7 +12,8 @@ endif()
 
 if(TARGET akfilc_daemon)
   add_executable(akf-ilcd akf_ilcd.cpp)
-  target_link_libraries(akf-ilcd PRIVATE akfilc_daemon spdlog::spdlog akfilc_warnings)
+  target_link_libraries(akf-ilcd PRIVATE akfilc_daemon akfilc_service spdlog::spdlog
+                        akfilc_warnings)
   target_compile_definitions(akf-ilcd PRIVATE AKFILC_VERSION="${PROJECT_VERSION}"
     AKFILC_DEFAULT_CONFIG="${CMAKE_INSTALL_FULL_SYSCONFDIR}/akf-ilc/akf-ilcd.yaml")
   install(TARGETS akf-ilcd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -33,6 +33,8 @@
 #include <akfilc/daemon/config.hpp>
 #include <akfilc/daemon/controller.hpp>
 #include <akfilc/drive/drive_sim.hpp>
+#include <akfilc/service/notifier.hpp>
+#include <akfilc/service/status.hpp>
 
 #ifndef AKFILC_DEFAULT_CONFIG
 #define AKFILC_DEFAULT_CONFIG "/etc/akf-ilc/akf-ilcd.yaml"
@@ -279,17 +281,33 @@ int main(int argc, char** argv) {
     }
 
     daemon::Controller ctl(cfg, *bus, restored);
+    // systemd (Type=notify): READY, STATUS, the loop-gated WATCHDOG, STOPPING; no-ops elsewhere.
+    service::ServiceNotifier notifier;
+    if (notifier.watchdog_interval().count() > 0)
+      spdlog::info("systemd watchdog {} ms: pinged while the loop advances",
+                   notifier.watchdog_interval().count() / 1000);
     ctl.start();
     bool stopping = false;
     std::vector<daemon::TrialReport> reports;
     const auto drain = [&] {
       daemon::Event e;
-      while (ctl.pop_event(e)) log_event(e, cfg);
+      while (ctl.pop_event(e)) {
+        log_event(e, cfg);
+        // Idle after bring-up: the drives are enabled, the start is complete for systemd.
+        if (e.type == daemon::Event::Type::state && e.state == daemon::Lifecycle::idle) {
+          if (notifier.ready(ctl.cycles()) < 0)
+            spdlog::warn("sd_notify READY=1 failed: systemd may time the start out");
+        }
+        if (const auto line = service::event_status(e, cfg)) notifier.status(*line);
+      }
       daemon::TrialReport r;
       while (ctl.pop_report(r)) {
         spdlog::info("trial {:4d}{}  overruns {}  solve {:.3f} ms  {}{}", r.trial, fmt_mae(r, cfg),
                      r.overruns, r.solve_ms, r.predictor.empty() ? "" : r.predictor.front(),
                      r.learned ? "" : "  (not learned)");
+        // After a fault, the status keeps saying why rather than the last trial's result.
+        if (ctl.fault_reason() == daemon::FaultReason::none)
+          notifier.status(service::trial_status(r, cfg));
         reports.push_back(r);
       }
       std::string err;
@@ -306,6 +324,7 @@ int main(int argc, char** argv) {
           spdlog::warn("{}: stopping after this sample (a second signal exits at once)",
                        strsignal(sig));
           ctl.request_stop();
+          notifier.stopping();
         } else {
           spdlog::error("second signal: exiting now");
           spdlog::shutdown();
@@ -313,6 +332,7 @@ int main(int argc, char** argv) {
         }
       }
       drain();
+      notifier.poll(ctl.cycles());  // WATCHDOG=1 only if the loop advanced since the last one
       if (ctl.state() == daemon::Lifecycle::fault && !stopping) {
         // Until operators can reset a fault remotely, a faulted daemon exits (status 3) with the
         // drives disabled and the learned state as persisted; systemd's Restart=on-failure then
@@ -321,6 +341,7 @@ int main(int argc, char** argv) {
         ctl.request_stop();
       }
     }
+    notifier.stopping();  // the run has ended (finished, fault or signal): the stop has begun
     // The learner may still be persisting: keep answering signals (a second one exits at once).
     std::atomic<bool> joined{false};
     std::thread joiner([&] {
