@@ -4,6 +4,8 @@
 #   akfilc_experiment  scenarios from YAML, the offline experiment runner, CSV output
 #   akfilc_can         CAN frames and buses, the CANopen drive protocol (knows no maths)
 #   akfilc_drive       the simulated drive node and the controller's CANopen master
+#   akfilc_dds         the DDS data model (IDL), participant, topics and QoS (knows no controller)
+#   akfilc_ops         the daemon's DDS side: status publisher thread and command server
 add_library(akfilc_core
   plant/transfer_function.cpp
   plant/plant.cpp
@@ -27,6 +29,7 @@ target_link_libraries(akfilc_core PUBLIC Eigen3::Eigen PRIVATE akfilc_warnings)
 add_subdirectory(config)
 add_subdirectory(persistence)
 add_subdirectory(experiment)
+add_subdirectory(dds)
 if(AKFILC_BUILD_CAN AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/can/CMakeLists.txt)
   add_subdirectory(can)
 endif()
@@ -34,5 +37,6 @@ if(TARGET akfilc_can)
   add_subdirectory(drive)
   add_subdirectory(daemon)
   add_subdirectory(service)
+  add_subdirectory(ops)
 endif()
 add_subdirectory(apps)

@@ -32,7 +32,9 @@
 #include <akfilc/config/yaml_reader.hpp>
 #include <akfilc/daemon/config.hpp>
 #include <akfilc/daemon/controller.hpp>
+#include <akfilc/dds/domain.hpp>
 #include <akfilc/drive/drive_sim.hpp>
+#include <akfilc/ops/status_service.hpp>
 #include <akfilc/service/notifier.hpp>
 #include <akfilc/service/status.hpp>
 
@@ -132,6 +134,9 @@ void log_event(const daemon::Event& e, const daemon::DaemonConfig& c) {
       break;
     case T::trial_rejected:
       spdlog::warn("trial {} had too many missing or rejected samples: not learned from", e.trial);
+      break;
+    case T::learning_reset:
+      spdlog::warn("learning reset: nominal models, trial 0; waiting for a start command");
       break;
   }
 }
@@ -266,7 +271,13 @@ int main(int argc, char** argv) {
       drive::DriveSimConfig sc = cfg.bus.simulation;
       sc.first_trial = static_cast<int>(restored != nullptr ? restored->next_trial : 0);
       sim = std::make_unique<drive::DriveSimulator>(sc);
-      sim_thread = std::thread([&] { sim->run(*sim_endpoint, sim_stop); });
+      sim_thread = std::thread([&] {
+        // Drives answer a SYNC at once on a real bus; the in-process ones run just below the loop
+        // (where SCHED_FIFO is permitted), or under load their replies miss the loop's next tick.
+        if (cfg.realtime.priority > 1)
+          runtime::apply_realtime({cfg.realtime.priority - 1, -1, false});
+        sim->run(*sim_endpoint, sim_stop);
+      });
       spdlog::info("bus: in-process simulated drives (first trial {})", sc.first_trial);
     } else {
       can::SocketCanOptions o;
@@ -286,6 +297,63 @@ int main(int argc, char** argv) {
     if (notifier.watchdog_interval().count() > 0)
       spdlog::info("systemd watchdog {} ms: pinged while the loop advances",
                    notifier.watchdog_interval().count() / 1000);
+    // DDS: status for monitors, commands from operators (akf-ilc-ctl), on its own thread. It is
+    // created before the drives are brought up, so that a refused DDS configuration stops here.
+    std::atomic<bool> stop_command{false};
+    ops::StateSnapshot snapshot;
+    std::unique_ptr<ops::StatusService> dds;
+    if (cfg.dds.enabled) {
+      const auto handle = [&](const ops::Command& cmd) -> daemon::CommandResult {
+        switch (cmd.kind) {
+          case ops::CommandKind::start:
+            return ctl.request_start(cmd.trials);
+          case ops::CommandKind::pause:
+            return ctl.request_pause();
+          case ops::CommandKind::resume:
+            return ctl.request_resume();
+          case ops::CommandKind::reset_learning:
+            return ctl.request_reset_learning();
+          case ops::CommandKind::stop:
+            stop_command.store(true);
+            return {true, "stopping: drives quick-stopped and disabled, learned state kept"};
+          case ops::CommandKind::reset_fault:
+            return {false,
+                    "not supported by this version: a faulted daemon exits (status 3) and "
+                    "systemd restarts it"};
+        }
+        return {false, "unknown command"};
+      };
+      try {
+        dds = std::make_unique<ops::StatusService>(cfg, ctl.stats(), handle, AKFILC_VERSION);
+      } catch (const dds::DdsError& e) {
+        spdlog::error("{} (dds section of {})", e.what(), path);
+        // Nothing has moved yet (the drives are not brought up): end the simulated ones too.
+        sim_stop = true;
+        if (sim_thread.joinable()) sim_thread.join();
+        spdlog::shutdown();
+        return 2;
+      }
+      spdlog::info("DDS: domain {}, {}, machine id {}", cfg.dds.domain_id,
+                   cfg.dds.config_file.empty() ? std::string("Cyclone's default configuration")
+                                               : "configuration " + cfg.dds.config_file,
+                   cfg.machine_id);
+    }
+    const auto publish_state = [&](const daemon::Event* e) {
+      if (!dds) return;
+      if (e != nullptr && e->type == daemon::Event::Type::fault) {
+        snapshot.fault = e->reason;
+        snapshot.fault_axis = e->axis;
+        snapshot.emcy_code = e->code;
+        snapshot.fault_value = e->value;
+      }
+      snapshot.state =
+          e != nullptr && e->type == daemon::Event::Type::state ? e->state : ctl.state();
+      snapshot.trial =
+          e != nullptr && e->type == daemon::Event::Type::state ? e->trial : ctl.next_trial();
+      snapshot.trials_planned = ctl.trials_planned();
+      snapshot.paused = ctl.pause_requested();
+      dds->post_state(snapshot);
+    };
     ctl.start();
     bool stopping = false;
     std::vector<daemon::TrialReport> reports;
@@ -293,6 +361,8 @@ int main(int argc, char** argv) {
       daemon::Event e;
       while (ctl.pop_event(e)) {
         log_event(e, cfg);
+        if (e.type == daemon::Event::Type::state || e.type == daemon::Event::Type::fault)
+          publish_state(&e);
         // Idle after bring-up: the drives are enabled, the start is complete for systemd.
         if (e.type == daemon::Event::Type::state && e.state == daemon::Lifecycle::idle) {
           if (notifier.ready(ctl.cycles()) < 0)
@@ -308,13 +378,15 @@ int main(int argc, char** argv) {
         // After a fault, the status keeps saying why rather than the last trial's result.
         if (ctl.fault_reason() == daemon::FaultReason::none)
           notifier.status(service::trial_status(r, cfg));
+        if (dds) dds->post_trial(r, ctl.last_traces());
         reports.push_back(r);
       }
       std::string err;
       while (ctl.pop_persist_error(err))
         spdlog::error("persisting the learned state failed: {}", err);
     };
-    const timespec wait{0, 100000000};
+    // 20 ms: how soon a trial report reaches the log and the monitors (DDS) after the learner.
+    const timespec wait{0, 20000000};
     while (!ctl.done()) {
       siginfo_t info{};
       const int sig = sigtimedwait(&signals, &info, &wait);
@@ -331,7 +403,18 @@ int main(int argc, char** argv) {
           std::_Exit(1);
         }
       }
+      if (stop_command.load() && !stopping) {
+        stopping = true;
+        spdlog::warn("stop command: stopping after this sample");
+        ctl.request_stop();
+        notifier.stopping();
+      }
       drain();
+      // A pause or a start changes the plan before it changes the state: tell the monitors now.
+      if (dds && (ctl.pause_requested() != snapshot.paused ||
+                  ctl.trials_planned() != snapshot.trials_planned)) {
+        publish_state(nullptr);
+      }
       notifier.poll(ctl.cycles());  // WATCHDOG=1 only if the loop advanced since the last one
       if (ctl.state() == daemon::Lifecycle::fault && !stopping) {
         // Until operators can reset a fault remotely, a faulted daemon exits (status 3) with the
