@@ -158,6 +158,11 @@ DecodeResult decode(const Frame& f) noexcept {
   if (f.dlc > Frame::kMaxDlc) {
     return Reject::wrong_dlc;
   }
+  // A standard frame's identifier has 11 bits. The masks below would otherwise take the low
+  // bits of a larger value (0x1081: EMCY of node 1) for a COB-ID of the mapping.
+  if (f.id > Frame::kStandardIdMask) {
+    return Reject::unknown_id;
+  }
 
   const std::uint32_t id = f.id;
   if (id == kNmtId) {

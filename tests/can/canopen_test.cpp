@@ -144,6 +144,10 @@ std::vector<std::tuple<Frame, Reject>> malformed() {
       {rtr, Reject::remote_frame},
       {err, Reject::error_frame},
       {with_dlc(Frame::standard(0x181, {1, 2, 3, 4, 5, 6, 7, 8}), 15), Reject::wrong_dlc},
+      // Standard ids have 11 bits: 0x1081 is not EMCY of node 1, nor 0x981 TPDO1 (tests/fuzz).
+      {Frame::standard(0x1081, {0x10, 0x23, 1, 1, 2, 0x13, 4, 0x79}), Reject::unknown_id},
+      {Frame::standard(0x981, {0x37, 0x02, 0, 0, 0, 0}), Reject::unknown_id},
+      {Frame::standard(0xFFFF, {0x05}), Reject::unknown_id},
   };
 }
 
