@@ -135,6 +135,13 @@ std::optional<Frame> parse_frame(std::string_view text) {
                                 frac.data() + frac.size()) {
       return std::nullopt;
     }
+    // FrameClock counts nanoseconds in 64 bits (until the year 2262): converting a larger time
+    // overflowed a signed integer (undefined behaviour; found by tests/fuzz).
+    constexpr long long kMaxSeconds =
+        std::chrono::duration_cast<std::chrono::seconds>(FrameClock::duration::max()).count() - 1;
+    if (sec > kMaxSeconds || sec < -kMaxSeconds) {
+      return std::nullopt;
+    }
     f.timestamp = FrameClock::time_point(std::chrono::duration_cast<FrameClock::duration>(
         std::chrono::seconds(sec) + std::chrono::microseconds(usec)));
     text.remove_prefix(close + 1);

@@ -98,12 +98,18 @@ TEST(Frame, ParsesCandumpLogLines) {
   EXPECT_EQ(f->timestamp->time_since_epoch(),
             std::chrono::seconds(1700000000) + std::chrono::microseconds(123456));
   EXPECT_EQ(parse_frame("123#11.22.33"), Frame::standard(0x123, {0x11, 0x22, 0x33}));
+  const auto late = parse_frame("(9223372035.999999) vcan0 080#");  // the last whole second
+  ASSERT_TRUE(late.has_value());
+  EXPECT_EQ(late->timestamp->time_since_epoch(),
+            std::chrono::seconds(9223372035) + std::chrono::microseconds(999999));
 }
 
 TEST(Frame, RejectsMalformedText) {
   for (const char* text :
        {"", "12#00", "1234#00", "123", "123#0", "123#GG", "800#00", "123#112233445566778899",
-        "(17.1) vcan0 123#00", "(abc.123456) x 1#", "(1.000001) 123#00", "123#R9", "7FFFFFFF#00"}) {
+        "(17.1) vcan0 123#00", "(abc.123456) x 1#", "(1.000001) 123#00", "123#R9", "7FFFFFFF#00",
+        // Beyond the clock's nanoseconds (year 2262): the conversion overflowed (tests/fuzz).
+        "(170000000000000.123456) vcan0 080#", "(9223372037.000000) vcan0 080#"}) {
     EXPECT_FALSE(parse_frame(text).has_value()) << text;
   }
 }
