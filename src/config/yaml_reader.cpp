@@ -64,7 +64,9 @@ std::string YamlMap::key_path(const std::string& key) const {
 
 int YamlMap::line_of(const std::string& key) const {
   for (const auto& kv : node_) {
-    if (kv.first.as<std::string>() == key) {
+    // A key can be any node (`? [a, b]`), and as<std::string>() throws YAML::BadConversion for
+    // one that is not a scalar, which would replace the ConfigError being reported.
+    if (kv.first.IsScalar() && kv.first.Scalar() == key) {
       const auto m = kv.first.Mark();
       return m.is_null() ? line() : m.line + 1;
     }

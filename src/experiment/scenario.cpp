@@ -79,9 +79,20 @@ void read_divergence(YamlMap& f, DivergenceConfig& c) {
 
 namespace {
 
+// The stability check finds the poles as the eigenvalues of an order x order companion matrix
+// (O(order^3) time, order^2 memory): without a bound, a 5 kB file of zeros kept the loader busy
+// for minutes, and a larger one asked for gigabytes. A plant of a machine axis has a handful of
+// poles; the controller's model at most kMaxNa.
+constexpr std::size_t kMaxPlantOrder = 20;
+
 TransferFunction read_tf(YamlMap& m, const std::string& what) {
   const auto num = m.numbers("numerator", 1);
   const auto den = m.numbers("denominator", 2);
+  if (den.size() - 1 > kMaxPlantOrder) {
+    m.fail("denominator", what + ": order " + std::to_string(den.size() - 1) +
+                              " is above the largest supported order " +
+                              std::to_string(kMaxPlantOrder));
+  }
   try {
     return TransferFunction(num, den);
   } catch (const std::invalid_argument& e) {

@@ -619,6 +619,34 @@ TEST(BrokenConfig, InvalidYamlAndUnreadableFilesNameTheFile) {
   EXPECT_THROW((void)load_daemon_config(dir.write("list.yaml", "- a\n- b\n")), ConfigError);
 }
 
+// Found by tests/fuzz: looking up the line of an error, the reader converted every key of the
+// mapping to a string, and yaml-cpp's "bad conversion" for a key that is a list replaced the
+// ConfigError (akf-ilcd exited 1 instead of 2, naming no key).
+TEST(BrokenConfig, AKeyThatIsNotAScalarHidesNoError) {
+  TempDir dir;
+  const std::string path = dir.write("daemon.yaml", "trial:\n  ? [x, y]\n  : 1\n  samples: foo\n");
+  try {
+    (void)load_daemon_config(path);
+    ADD_FAILURE() << "loaded";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "trial.samples") << e.what();
+    EXPECT_EQ(e.line(), 4) << e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "not a ConfigError: " << e.what();
+  }
+  // Alone, such a key is an unknown key like any other.
+  const std::string alone = dir.write("alone.yaml", "? {a: 1}\n: 2\n");
+  try {
+    (void)load_daemon_config(alone);
+    ADD_FAILURE() << "loaded";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.line(), 1) << e.what();
+    EXPECT_NE(std::string(e.what()).find("unknown key"), std::string::npos) << e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "not a ConfigError: " << e.what();
+  }
+}
+
 TEST(BrokenConfig, AnErrorInTheScenarioNamesTheScenarioFile) {
   TempDir dir;
   const std::string scenario = dir.write("s.yaml", "axes:\n  - {name: X, colour: red}\n");

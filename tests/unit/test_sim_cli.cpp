@@ -42,6 +42,13 @@ std::string replace(std::string s, const std::string& from, const std::string& t
   return s;
 }
 
+// ", 0" n times: the tail of a long coefficient list.
+std::string zeros(int n) {
+  std::string s;
+  for (int i = 0; i < n; ++i) s += ", 0";
+  return s;
+}
+
 struct BadCase {
   const char* name;
   std::string text;
@@ -70,6 +77,15 @@ TEST(SimCli, BadScenarioFilesExitTwoNamingFileLineAndKey) {
       {"duplicate_axis", replace(good, "  - name: Y", "  - name: X"), "axes[1].name", 0},
       {"bad_orders", replace(good, "model: {na: 1, nb: 1}", "model: {na: 7, nb: 1}"),
        "axes[0].model.na", 0},
+      // Found by tests/fuzz: a key that is not a scalar made the reader throw yaml-cpp's "bad
+      // conversion" (exit 1, no key) while it looked up the line of another key's error.
+      {"non_scalar_key", "? [a, b]\n: 1\n" + replace(good, "trials: 50", "trials: many"), "trials",
+       6},
+      // Found by tests/fuzz: the poles of a plant of order 2000 took minutes to find.
+      {"plant_order",
+       replace(replace(good, "[0.000691]", "[0.000691" + zeros(1999) + "]"), "[1, -0.9324]",
+               "[1" + zeros(2000) + "]"),
+       "axes[0].plant.denominator", 0},
   };
   for (const auto& c : cases) {
     const fs::path dir = fs::path(::testing::TempDir()) / ("akf_cli_" + std::string(c.name));
