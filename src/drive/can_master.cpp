@@ -64,18 +64,20 @@ void CanMaster::poll(double now) noexcept {
     if (const auto* t = r.get<co::Tpdo1>()) {
       const int j = axis_of(t->node.value());
       if (j < 0) continue;
+      // Every TPDO1 tells the drive's latest state (bring-up, drive faults); only the reply to
+      // the last SYNC is its sample.
+      AxisFeedback& fb = feedback_[static_cast<std::size_t>(j)];
+      fb.statusword = t->statusword;
+      ++fb.received;
+      if (running_ && (t->statusword & ds::sw::kFault) != 0) raise(MasterFault::drive_fault, j);
       if (t->sync_counter != 0 && t->sync_counter != sync_counter_) {
         ++late_;  // the reply to an earlier SYNC: never taken for the current sample
         continue;
       }
-      AxisFeedback& fb = feedback_[static_cast<std::size_t>(j)];
       fb.fresh = true;
       fb.counts = t->position;
       fb.position = static_cast<double>(t->position) *
                     config_.axes[static_cast<std::size_t>(j)].position_step;
-      fb.statusword = t->statusword;
-      ++fb.received;
-      if (running_ && (t->statusword & ds::sw::kFault) != 0) raise(MasterFault::drive_fault, j);
     } else if (const auto* h = r.get<co::Heartbeat>()) {
       const int j = axis_of(h->node.value());
       if (j < 0) continue;
@@ -111,7 +113,11 @@ void CanMaster::send_commands(const double* u) noexcept {
 }
 
 void CanMaster::send_sync() noexcept {
-  (void)bus_.send(co::encode(co::Sync{}));
+  // The CiA 301 counter, 1..240 and round again, which the drives echo in TPDO1 (0x2001:00):
+  // poll() discards a reply to an older SYNC as late. (A SYNC without it, counter 0, made the
+  // drives echo none, and a late reply was taken for the current sample.)
+  sync_counter_ = sync_counter_ >= co::kSyncCounterMax ? 1 : sync_counter_ + 1;
+  (void)bus_.send(co::encode(co::Sync{sync_counter_}));
 }
 
 void CanMaster::take_feedback() noexcept {

@@ -154,6 +154,45 @@ TEST(DriveProtocol, DelayedRepliesComeWholeSyncPeriodsLate) {
   EXPECT_FALSE(test::wait_fresh(master, 0.2));
 }
 
+// Found by tests/fuzz (fuzz_canopen checks what the master sends): SYNC went out without the
+// CiA 301 counter, so the drives echoed none and a late reply counted as the current sample.
+TEST(DriveProtocol, SyncCarriesTheCounterAndOnlyItsEchoIsFresh) {
+  namespace co = can::canopen;
+  can::InMemoryBus bus;
+  auto master_ep = bus.connect();
+  auto wire = bus.connect();
+  MasterConfig cfg;
+  cfg.axes.push_back(MasterAxisConfig{"X", 1, 1e-6, 1e-5});
+  CanMaster master(*master_ep, cfg);
+  for (int k = 1; k <= 245; ++k) {  // 1..240, then round again
+    master.send_sync();
+    can::Frame f;
+    ASSERT_FALSE(wire->receive(f, std::chrono::nanoseconds(0)));
+    const co::DecodeResult r = co::decode(f);
+    ASSERT_NE(r.get<co::Sync>(), nullptr) << can::to_string(f);
+    EXPECT_EQ(r.get<co::Sync>()->counter, (k - 1) % 240 + 1) << "SYNC #" << k;
+  }
+  // The last SYNC carried 5: a reply echoing 4 is late (its statusword still tells the drive's
+  // state), one echoing 5 is the sample.
+  ASSERT_FALSE(wire->send(co::encode(co::Tpdo1{co::NodeId(1), 0x0233, 10, 4})));
+  master.poll(monotonic_seconds());
+  EXPECT_FALSE(master.feedback(0).fresh);
+  EXPECT_EQ(master.late_replies(), 1U);
+  EXPECT_EQ(master.feedback(0).statusword, 0x0233);
+  EXPECT_EQ(master.feedback(0).received, 1U);
+  ASSERT_FALSE(wire->send(co::encode(co::Tpdo1{co::NodeId(1), 0x0237, 11, 5})));
+  master.poll(monotonic_seconds());
+  EXPECT_TRUE(master.feedback(0).fresh);
+  EXPECT_EQ(master.feedback(0).counts, 11);
+  // A drive that maps no counter (6 bytes) is taken as it is.
+  master.take_feedback();
+  ASSERT_FALSE(wire->send(co::encode(co::Tpdo1{co::NodeId(1), 0x0237, 12})));
+  master.poll(monotonic_seconds());
+  EXPECT_TRUE(master.feedback(0).fresh);
+  EXPECT_EQ(master.feedback(0).counts, 12);
+  EXPECT_EQ(master.late_replies(), 1U);
+}
+
 TEST(DriveSimConfigFile, BadFilesNameTheKey) {
   const std::string dir = ::testing::TempDir();
   const auto write = [&](const std::string& name, const std::string& text) {
