@@ -41,8 +41,9 @@ inline std::string fresh_dir(const std::string& name) {
 
 class Harness {
  public:
+  /// record_frames: keep every frame on the bus for frames() (off for long runs: it grows).
   Harness(const daemon::DaemonConfig& cfg, const persistence::LearningState* restored,
-          daemon::LoopHooks hooks = {})
+          daemon::LoopHooks hooks = {}, bool record_frames = true)
       : bus_(4096), master_ep_(bus_.connect()), sim_ep_(bus_.connect()), spy_ep_(bus_.connect()) {
     drive::DriveSimConfig sc = cfg.bus.simulation;
     sc.first_trial = static_cast<int>(restored != nullptr ? restored->next_trial : 0);
@@ -52,10 +53,10 @@ class Harness {
       if (prio > 1) runtime::apply_realtime({prio - 1, -1, false});
       sim_->run(*sim_ep_, stop_);
     });
-    spy_thread_ = std::thread([this] {
+    spy_thread_ = std::thread([this, record_frames] {
       can::Frame f;
       while (!stop_) {
-        if (!spy_ep_->receive(f, std::chrono::milliseconds(20))) {
+        if (!spy_ep_->receive(f, std::chrono::milliseconds(20)) && record_frames) {
           std::lock_guard<std::mutex> lock(m_);
           frames_.push_back(f);
         }

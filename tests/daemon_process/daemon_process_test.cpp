@@ -247,6 +247,47 @@ TEST(DaemonProcess, CheckConfigAcceptsTheShippedFilesAndNamesTheKeyOfABrokenOne)
   }
 }
 
+// Issue 6: a corpus of broken files given to a real start (not --check-config): each exits 2,
+// names the file and the key, and writes nothing (no state directory, no --out directory).
+TEST(DaemonProcess, BrokenConfigurationsExitTwoNamingTheKeyAndWriteNothing) {
+  const std::string dir = test::fresh_dir("broken_corpus");
+  struct Broken {
+    std::string name, from, to, key;
+  };
+  const std::vector<Broken> corpus{
+      {"wrong type", "samples: 200", "samples: lots", "trial.samples"},
+      {"missing key", "    node: 2\n", "\n", "axes[1].node"},
+      {"unknown key", "  q: 1000", "  q: 1000\n  qq: 1", "learning.qq"},
+      {"NaN", "  rho: 1.0e-3", "  rho: .nan", "learning.rho"},
+      {"huge", "  q: 1000", "  q: 1.0e400", "learning.q"},
+      {"negative period", "period: 0.01 ", "period: -0.01 ", "trial.period"},
+      {"N = 0", "samples: 200", "samples: 0", "trial.samples"},
+      {"duplicate node id", "node: 2", "node: 1", "node"},
+      {"unreadable reference CSV", "reference: paper", "reference: missing.csv", "trial.reference"},
+      {"bad DDS domain", "domain_id: 0 ", "domain_id: 999 ", "dds.domain_id"},
+      {"missing DDS XML", "config: dds/loopback.xml", "config: nowhere.xml", "dds.config"},
+      {"unknown DDS key", "  traces: true", "  traces: true\n  tracez: 1", "dds.tracez"},
+  };
+  for (const auto& b : corpus) {
+    test::Replacements r{{b.from, b.to}, {"state_dir: out/state", "state_dir: " + dir + "/never"}};
+    // The file is written elsewhere: the shipped DDS configuration by its absolute path.
+    if (b.from != "config: dds/loopback.xml")
+      r.push_back(
+          {"config: dds/loopback.xml", "config: " + test::source_path("config/dds/loopback.xml")});
+    const std::string cfg = test::derived_config(dir, "broken.yaml", "config/default.yaml", r);
+    Process d({kDaemon, cfg, "--out", dir + "/never-out"}, dir + "/broken.out",
+              dir + "/broken.err");
+    const auto st = d.wait(20.0);
+    const std::string err = d.err();
+    EXPECT_TRUE(st.exited && st.code == 2) << b.name << ": " << test::describe(st) << "\n" << err;
+    EXPECT_NE(err.find(cfg), std::string::npos) << b.name << ": the file is not named: " << err;
+    EXPECT_NE(err.find(b.key), std::string::npos) << b.name << ": the key is not named: " << err;
+    EXPECT_FALSE(test::fs::exists(dir + "/never")) << b.name << ": a state directory was made";
+    EXPECT_FALSE(test::fs::exists(dir + "/never-out"))
+        << b.name << ": an output directory was made";
+  }
+}
+
 TEST(DaemonProcess, ARefusedStateExitsTwoUntouchedAndResetLearningKeepsItAside) {
   const std::string dir = test::fresh_dir("refused");
   const std::string state = dir + "/state";

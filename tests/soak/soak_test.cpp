@@ -1,0 +1,175 @@
+// Soak (issue 6): the in-process daemon (Controller + simulated drives) at 100 Hz for a long run,
+// SCHED_FIFO like the service, and cyclictest at the same period and priority in the same test
+// run just before it (the machine's own floor). Asserts what an operator would notice after a
+// shift: resident memory flat after the first trial, no allocation and no mutex lock on the loop
+// thread in any trial, every trial reported in order and persisted, and the loop's p99 wake-up
+// latency within 1.5x of cyclictest's.
+//
+//   AKFILC_SOAK_SECONDS=600 ctest -L soak     (default 120 s, the CI variant)
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "alloc_counter.hpp"
+#include "daemon_harness.hpp"
+#include <akfilc/persistence/state_file.hpp>
+
+using namespace akfilc;
+
+namespace {
+
+double soak_seconds() {
+  const char* s = std::getenv("AKFILC_SOAK_SECONDS");
+  return s != nullptr ? std::max(20.0, std::atof(s)) : 120.0;
+}
+
+long rss_kib() {
+  std::ifstream in("/proc/self/statm");
+  long pages_total = 0, pages_resident = 0;
+  in >> pages_total >> pages_resident;
+  return pages_resident * (sysconf(_SC_PAGESIZE) / 1024);
+}
+
+struct Cyclic {
+  bool ok = false;
+  double p99_us = 0, max_us = 0;
+  std::string why;
+};
+
+/// cyclictest -m -p PRIO -i 10000 for `seconds`, its histogram's p99 (1 us bins).
+Cyclic run_cyclictest(int prio, double seconds, const std::string& dir) {
+  Cyclic c;
+  const std::string hist = dir + "/cyclictest.hist";
+  const long loops = static_cast<long>(seconds * 100.0);
+  const std::string cmd = "cyclictest -m -q -p " + std::to_string(prio) + " -i 10000 -l " +
+                          std::to_string(loops) + " --histogram=10000 --histfile=" + hist + " > " +
+                          dir + "/cyclictest.out 2>&1";
+  if (std::system(cmd.c_str()) != 0) {
+    c.why = "cyclictest failed: " + cmd;
+    return c;
+  }
+  std::ifstream in(hist);
+  std::vector<std::uint64_t> bins(10000, 0);
+  std::uint64_t total = 0;
+  static const std::regex max_re(R"(# Max Latencies:\s*(\d+))");
+  for (std::string line; std::getline(in, line);) {
+    std::smatch m;
+    if (std::regex_search(line, m, max_re)) c.max_us = std::stod(m[1].str());
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    std::size_t us = 0;
+    std::uint64_t n = 0;
+    if (ls >> us >> n && us < bins.size()) {
+      bins[us] += n;
+      total += n;
+    }
+  }
+  if (total == 0) {
+    c.why = "cyclictest histogram empty: " + hist;
+    return c;
+  }
+  const auto target = static_cast<std::uint64_t>(0.99 * static_cast<double>(total - 1)) + 1;
+  std::uint64_t seen = 0;
+  for (std::size_t b = 0; b < bins.size(); ++b) {
+    seen += bins[b];
+    if (seen >= target) {
+      c.p99_us = static_cast<double>(b + 1);  // the bin's upper edge, as LatencyHistogram
+      break;
+    }
+  }
+  c.ok = true;
+  return c;
+}
+
+void arm() {
+  test::arm_this_thread();
+}
+void disarm() {
+  test::disarm_this_thread();
+}
+
+}  // namespace
+
+TEST(Soak, HundredHertzForAShiftMemoryFlatNoAllocationEveryTrialLatencyNearCyclictest) {
+  const double seconds = soak_seconds();
+  const std::string dir = test::fresh_dir("soak");
+  std::filesystem::create_directories(dir);
+  auto cfg = test::fast_config(dir + "/state", 0);  // until stopped
+  cfg.trial.period = 0.01;                          // 100 Hz, as the service
+  cfg.realtime.priority = 80;
+  cfg.realtime.lock_memory = true;
+
+  // The floor: cyclictest at the same period and priority, for a quarter of the soak (at least
+  // 30 s), before the daemon runs (not beside it: they would compete for the two CPUs).
+  const Cyclic floor = run_cyclictest(cfg.realtime.priority, std::max(30.0, seconds / 4), dir);
+  ASSERT_TRUE(floor.ok) << floor.why;
+
+  test::reset_thread_counts();
+  daemon::LoopHooks hooks;
+  hooks.trial_started = [] { arm(); };
+  hooks.trial_finished = [] { disarm(); };
+  test::Harness h(cfg, nullptr, hooks, /*record_frames=*/false);
+  h.ctl().start();
+  long rss_after_first = 0;
+  long rss_max = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(seconds)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    h.drain();
+    ASSERT_NE(h.ctl().state(), daemon::Lifecycle::fault)
+        << daemon::to_string(h.ctl().fault_reason());
+    if (h.ctl().next_trial() >= 2 && rss_after_first == 0) rss_after_first = rss_kib();
+    if (rss_after_first != 0) rss_max = std::max(rss_max, rss_kib());
+  }
+  const auto reports = h.wait(0.0);  // stop now: the trial in progress is not learned from
+  const auto& st = h.ctl().stats();
+
+  const bool fifo = std::any_of(h.events().begin(), h.events().end(), [](const daemon::Event& e) {
+    return e.type == daemon::Event::Type::realtime && e.rt.fifo;
+  });
+  std::printf(
+      "soak %.0f s: %zu trials, RSS after trial 1 %ld KiB, max %ld KiB; loop p50 %.0f p99 %.0f "
+      "max %.0f us, overruns %llu, missing %llu; cyclictest p99 %.0f max %.0f us; loop "
+      "allocations %zu, mutex locks %zu; SCHED_FIFO %s\n",
+      seconds, reports.size(), rss_after_first, rss_max, st.wakeup.quantile_us(0.5),
+      st.wakeup.quantile_us(0.99), st.wakeup.max_ns() / 1e3,
+      static_cast<unsigned long long>(st.overruns.load()),
+      static_cast<unsigned long long>(st.missing_feedback.load()), floor.p99_us, floor.max_us,
+      test::thread_allocations(), test::thread_mutex_locks(), fifo ? "yes" : "REFUSED");
+  RecordProperty("trials", std::to_string(reports.size()));
+  RecordProperty("loop_p99_us", std::to_string(st.wakeup.quantile_us(0.99)));
+  RecordProperty("cyclictest_p99_us", std::to_string(floor.p99_us));
+  RecordProperty("rss_growth_kib", std::to_string(rss_max - rss_after_first));
+
+  // Every trial accounted for: reported in order, learned, and the state on disk at the next.
+  const auto expected = static_cast<std::size_t>(seconds / (201 * cfg.trial.period) * 0.8);
+  ASSERT_GE(reports.size(), expected) << "trials of about 2 s each";
+  for (std::size_t i = 0; i < reports.size(); ++i) {
+    EXPECT_EQ(reports[i].trial, static_cast<std::int64_t>(i));
+    EXPECT_TRUE(reports[i].learned) << "trial " << i;
+  }
+  const auto saved = persistence::load_state(cfg.state_dir, daemon::learning_hash(cfg));
+  ASSERT_EQ(saved.status, persistence::LoadStatus::loaded) << saved.message;
+  EXPECT_EQ(saved.state.next_trial, static_cast<std::int64_t>(reports.size()));
+  // The loop: nothing allocated or locked in any trial.
+  EXPECT_EQ(test::thread_allocations(), 0U);
+  EXPECT_EQ(test::thread_mutex_locks(), 0U);
+  // Memory flat after the first trial (reports and the test's own bookkeeping grow by bytes).
+  EXPECT_LT(rss_max - rss_after_first, 1024) << "KiB of resident memory gained over the soak";
+  // The loop wakes up as punctually as the machine allows.
+  if (fifo) {
+    EXPECT_LE(st.wakeup.quantile_us(0.99), std::max(1.5 * floor.p99_us, floor.p99_us + 20.0))
+        << "loop p99 against cyclictest's p99 " << floor.p99_us << " us";
+  } else {
+    GTEST_SKIP() << "SCHED_FIFO refused: the latency comparison needs CAP_SYS_NICE";
+  }
+}
