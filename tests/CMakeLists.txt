@@ -19,3 +19,6 @@ endif()
 if(AKFILC_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+if(AKFILC_BUILD_FUZZERS)
+  add_subdirectory(fuzz)  # libFuzzer targets (tools/fuzz), only in a clang fuzz build
+endif()

@@ -1,0 +1,5 @@
+axes:
+  - name: X
+    node: 1
+  - name: X
+    node: 1

@@ -1,0 +1,72 @@
+# akf-ilcd on real CANopen CiA 402 drives on can0: an EXAMPLE to copy and edit, not to run as is.
+# Before the first trial, measure and set every value marked MEASURE; docs/configuration.md has
+# the full reference and the drive-side settings (node ids, PDO mapping, heartbeat, units).
+#   ip link set can0 up type can bitrate 1000000
+#   akf-ilcd --check-config /etc/akf-ilc/gantry.yaml     (exit 0: valid; 2: names file:line: key)
+machine_id: gantry-1               # unique per machine: it names logs and status topics
+state_dir: /var/lib/akf-ilc        # learned state (absolute: systemd's working directory is /)
+
+axes:
+  - name: X
+    node: 1                        # the drive's node id (drive setting; 1..127, unique on the bus)
+    position_step: 1.0e-6          # MEASURE: metres per count of 0x6064 (screw pitch / counts per rev)
+    command_step: 1.0e-5           # MEASURE: plant-input units per count of 0x2000 (drive manual)
+    u_max: 200                     # input clamp: start well below what the axis can take; raise later
+    following_error_max: 0.005     # m: quick stop beyond this; a few mm is a sane first limit
+    max_step: 0.01                 # m per sample: above the reference's fastest step (6.3 mm on X)
+    x0: 0.0                        # homed position [m]; the reference must start here
+    model:                         # MEASURE: identify the axis (step or PRBS test at this period)
+      numerator: [0.000691]        # y(k+1) = a y(k) + b u(k): numerator [b], denominator [1, -a]
+      denominator: [1, -0.9324]    # must be stable (|a| < 1)
+      na: 1                        # raise to 2 or 3 only if a first-order fit is poor
+      nb: 1
+      offset: 0.0                  # sensor offset [m], if known
+  - name: Y
+    node: 2
+    position_step: 1.0e-6          # MEASURE
+    command_step: 1.0e-5           # MEASURE
+    u_max: 200
+    following_error_max: 0.005
+    max_step: 0.01
+    x0: 0.02                       # the paper reference's Y starts at 0.02 m
+    model:                         # MEASURE
+      numerator: [0.000980]
+      denominator: [1, -0.9608]
+      na: 1
+      nb: 1
+      offset: 0.0
+
+bus:
+  backend: socketcan
+  interface: can0                  # the SocketCAN interface the drives are on
+  heartbeat_timeout: 0.3           # s; >= 3x the drives' producer heartbeat time (0x1017 = 100 ms)
+  bring_up_timeout: 10.0           # s: NMT start to Operation enabled, incl. brake release
+
+trial:
+  samples: 200                     # N
+  period: 0.01                     # Ts [s]: must be the period the model was identified at
+  reference: paper                 # or a CSV file relative to this file (k = 0..N, one column per axis)
+  trials: 0                        # run until stopped (systemctl stop sends SIGTERM)
+  max_bad_fraction: 0.02           # stricter on real drives: a noisy trial is not learned from
+  learning_timeout: 1.0            # s at home waiting for the next input
+
+learning:
+  q: 1000                          # tracking weight; lower q for gentler updates on a new machine
+  rho: 1.0e-3                      # input-change weight; raise it to slow learning down
+  solver: riccati
+  predictor: auto                  # follows wear and drift when it is there, holds otherwise
+  error_source: measured
+  min_update_fraction: 0.25
+  divergence:
+    enabled: true                  # never turn this off on a real machine
+    worse_than_idle: 1.5
+    streak: 8
+    significance: 100
+
+realtime:
+  priority: 80                     # SCHED_FIFO; keep below the CAN interrupt thread on PREEMPT_RT
+  cpu: 1                           # pin the loop to an isolated CPU (isolcpus=1) where possible
+  lock_memory: true                # required for bounded latency
+
+logging:
+  level: info                      # journald; debug logs every transition and limit event

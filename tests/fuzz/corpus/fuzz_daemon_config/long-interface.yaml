@@ -1,0 +1,1 @@
+bus: {backend: socketcan, interface: "this-name-is-far-too-long"}

@@ -1,0 +1,2 @@
+trial:
+  samples: .nan

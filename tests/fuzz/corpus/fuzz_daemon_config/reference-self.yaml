@@ -1,0 +1,1 @@
+trial: {samples: 200, reference: c.yaml}

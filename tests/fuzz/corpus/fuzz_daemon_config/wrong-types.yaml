@@ -1,0 +1,1 @@
+{trial: [1, 2], bus: "x", axes: {a: b}}
