@@ -243,6 +243,7 @@ struct StatusService::Impl {
     m.config_hash = daemon::learning_hash(cfg);
     m.version = dds::dup(version);
     m.stamp_ns = runtime::realtime_ns();
+    published_state = m.state;  // what a command's reply reports
     count_written(dds_write(w_state, &m), "the controller state");
     akfilc_dds_ControllerState_free(&m, DDS_FREE_CONTENTS);
   }
@@ -318,7 +319,8 @@ struct StatusService::Impl {
     m.request_id = dds::dup(request_id);
     m.accepted = accepted;
     m.reason = dds::dup(reason);
-    m.state = akfilc_dds_INIT;
+    // The state as last published, i.e. what the operator saw when the command was decided.
+    m.state = published_state;
     count_written(dds_write(w_reply, &m), "a command reply");
     akfilc_dds_CommandReply_free(&m, DDS_FREE_CONTENTS);
     std::lock_guard<std::mutex> lock(mutex);
@@ -418,8 +420,8 @@ struct StatusService::Impl {
         return;
     }
     const daemon::CommandResult res = handler(cmd);
-    spdlog::info("command {} {}{} from '{}' ({}): {}{}", dds::to_string(c.kind),
-                 cmd.kind == CommandKind::start ? std::to_string(cmd.trials) : "",
+    spdlog::info("command {}{}{} from '{}' ({}): {}{}", dds::to_string(c.kind),
+                 cmd.kind == CommandKind::start ? " " + std::to_string(cmd.trials) : "",
                  cmd.kind == CommandKind::start ? " trials" : "", sender, id,
                  res.accepted ? "accepted" : "REJECTED",
                  res.reason.empty() ? "" : ": " + res.reason);
@@ -444,6 +446,7 @@ struct StatusService::Impl {
   // DDS thread only
   StatsCopy last_trial_stats;
   akfilc_dds_LoopWindow last_window{};
+  akfilc_dds_Lifecycle published_state = akfilc_dds_INIT;
   std::int64_t last_trial_index = -1;
   double tokens = kCommandBurst;
   Clock::time_point last_token = Clock::now();

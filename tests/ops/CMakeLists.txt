@@ -1,0 +1,32 @@
+# akf-ilc-monitor and akf-ilc-ctl (label dds): their modules in-process, and the real tools
+# against the real akf-ilcd as separate processes. Every test uses a DDS domain of its own
+# (100..119 are tests/ops'), and everything runs on loopback only: the daemon's YAML names
+# config/dds/loopback.xml, the tools get it with --dds-config, and CYCLONEDDS_URI points at it
+# too for anything that might create a participant with Cyclone's defaults.
+if(NOT TARGET akf-ilc-monitor OR NOT TARGET akf-ilc-ctl OR NOT TARGET akf-ilcd)
+  return()
+endif()
+find_package(nlohmann_json 3.2 REQUIRED)
+set(_akfilc_ops_env "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/config/dds/loopback.xml")
+
+add_executable(akfilc_dds_tools_tests dds_tools_test.cpp)
+target_link_libraries(akfilc_dds_tools_tests PRIVATE akfilc_dds_tools nlohmann_json::nlohmann_json
+                      GTest::gtest_main akfilc_warnings)
+target_compile_definitions(akfilc_dds_tools_tests PRIVATE
+  AKFILC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(akfilc_dds_tools_tests PROPERTIES LABELS dds DISCOVERY_TIMEOUT 60
+                     ENVIRONMENT "${_akfilc_ops_env}")
+
+add_executable(akfilc_ops_process_tests ops_process_test.cpp)
+target_link_libraries(akfilc_ops_process_tests PRIVATE akfilc_dds_tools
+                      nlohmann_json::nlohmann_json GTest::gtest_main akfilc_warnings)
+target_compile_definitions(akfilc_ops_process_tests PRIVATE
+  AKFILC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  AKFILC_DAEMON_PATH="$<TARGET_FILE:akf-ilcd>"
+  AKFILC_MONITOR_PATH="$<TARGET_FILE:akf-ilc-monitor>"
+  AKFILC_CTL_PATH="$<TARGET_FILE:akf-ilc-ctl>")
+add_dependencies(akfilc_ops_process_tests akf-ilcd akf-ilc-monitor akf-ilc-ctl)
+# Each test starts its own daemon (three threads, one of them SCHED_FIFO at 500 Hz): 60 s is
+# ample for the longest (pause, resume, reset, start: about 10 s alone).
+gtest_discover_tests(akfilc_ops_process_tests PROPERTIES LABELS dds TIMEOUT 60
+                     DISCOVERY_TIMEOUT 60 ENVIRONMENT "${_akfilc_ops_env}")
