@@ -16,6 +16,10 @@ gtest_discover_tests(akfilc_daemon_process_tests PROPERTIES LABELS daemon DISCOV
 add_executable(akfilc_daemon_hil_tests daemon_hil_test.cpp)
 target_link_libraries(akfilc_daemon_hil_tests PRIVATE akfilc_daemon akfilc_experiment GTest::gtest_main
                       akfilc_warnings)
-target_compile_definitions(akfilc_daemon_hil_tests PRIVATE ${_akfilcd_process_defs})
-add_dependencies(akfilc_daemon_hil_tests akf-ilcd akf-ilc-drive-sim)
+# The operators' tools over DDS take part too (nlohmann-json reads the monitor's --json).
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(akfilc_daemon_hil_tests PRIVATE nlohmann_json::nlohmann_json)
+target_compile_definitions(akfilc_daemon_hil_tests PRIVATE ${_akfilcd_process_defs}
+  AKFILC_MONITOR_PATH="$<TARGET_FILE:akf-ilc-monitor>" AKFILC_CTL_PATH="$<TARGET_FILE:akf-ilc-ctl>")
+add_dependencies(akfilc_daemon_hil_tests akf-ilcd akf-ilc-drive-sim akf-ilc-monitor akf-ilc-ctl)
 gtest_discover_tests(akfilc_daemon_hil_tests PROPERTIES LABELS hil DISCOVERY_TIMEOUT 60)

@@ -1,11 +1,20 @@
 // Over a real SocketCAN vcan0 (label hil; tools/test runs it inside tools/vcan-vm where the kernel
 // has no CAN): akf-ilcd with config/vcan.yaml and akf-ilc-drive-sim with config/drive-sim.yaml
-// as separate processes, candump recording the bus. 20 trials at 100 Hz converge like the offline
-// run of the paper scenario. The VM stalls for tens of ms now and then: no timing is asserted.
+// as separate processes, candump recording the bus, and the operators' tools over DDS on
+// loopback: akf-ilc-monitor --json from the start and one started late, akf-ilc-ctl stop at the
+// end. 20 trials at 100 Hz converge like the offline run of the paper scenario; the monitor sees
+// every trial's status of both axes in order; the late monitor gets the current picture at once;
+// the stop command ends the daemon cleanly with the drives disabled on the bus. The VM stalls for
+// tens of ms now and then: no timing is asserted beyond "at once" (2 s).
+#include <algorithm>
 #include <cmath>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
 #include <signal.h>
+#include <sstream>
 #include <string>
 #include <thread>
 
@@ -24,6 +33,26 @@ using test::Process;
 namespace {
 const char* kInterface = "vcan0";
 constexpr int kTrials = 20;
+constexpr int kDomain = 150;  // this test's own DDS domain (loopback only)
+const char* kMachine = "gantry-vcan";
+
+std::vector<nlohmann::json> json_lines(const std::string& text) {
+  std::vector<nlohmann::json> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty()) continue;
+    // A last line cut short by the end of the process is not a sample.
+    auto j = nlohmann::json::parse(line, nullptr, false);
+    if (!j.is_discarded()) out.push_back(std::move(j));
+  }
+  return out;
+}
+
+std::int64_t realtime_ns() {
+  timespec t{};
+  clock_gettime(CLOCK_REALTIME, &t);
+  return static_cast<std::int64_t>(t.tv_sec) * 1000000000LL + t.tv_nsec;
+}
 }  // namespace
 
 TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOfflineRun) {
@@ -31,10 +60,23 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
       << kInterface << " is missing: run this test through tools/vcan-vm";
   const std::string dir = test::fresh_dir("hil");
   const std::string state = dir + "/state";
-  const std::string cfg =
-      test::derived_config(dir, "vcan.yaml", "config/vcan.yaml",
-                           {{"state_dir: out/state-vcan", "state_dir: " + state},
-                            {"trials: 50", "trials: " + std::to_string(kTrials)}});
+  const std::string cfg = test::derived_config(
+      dir, "vcan.yaml", "config/vcan.yaml",
+      {{"state_dir: out/state-vcan", "state_dir: " + state},
+       {"trials: 50", "trials: " + std::to_string(kTrials)},
+       // stay up after the trials: akf-ilc-ctl stop ends the run
+       {"when_done: exit", "when_done: idle"},
+       {"domain_id: 0", "domain_id: " + std::to_string(kDomain)},
+       {"config: dds/loopback.xml", "config: " + test::source_path("config/dds/loopback.xml")}});
+  const std::string xml = test::source_path("config/dds/loopback.xml");
+  const std::vector<std::string> dds_args = {
+      "--domain", std::to_string(kDomain), "--dds-config", xml, "--machine", kMachine};
+  auto tool = [&](const char* path, std::vector<std::string> args) {
+    std::vector<std::string> v{path};
+    v.insert(v.end(), dds_args.begin(), dds_args.end());
+    v.insert(v.end(), args.begin(), args.end());
+    return v;
+  };
   std::filesystem::create_directories(AKFILC_ARTIFACT_DIR);
   const std::string dump = std::string(AKFILC_ARTIFACT_DIR) + "/candump-daemon-hil.log";
   const std::string log_file = std::string(AKFILC_ARTIFACT_DIR) + "/akf-ilcd-hil.log";
@@ -48,9 +90,47 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the drives are on the bus
   ASSERT_TRUE(sim.running()) << sim.out();
 
+  Process monitor(tool(AKFILC_MONITOR_PATH, {"--json"}), dir + "/monitor.json",
+                  dir + "/monitor.err");
+  ASSERT_TRUE(monitor.started());
   Process d({AKFILC_DAEMON_PATH, cfg}, dir + "/akf-ilcd.out", log_file);
-  const auto st = d.wait(180.0);  // 20 x 2 s of trials, homing and learning in between
+
+  // Half way: a monitor started late gets the state and every axis's last status at once.
+  ASSERT_TRUE(test::wait_until([&] { return test::trial_lines(d.err()).size() >= 10; }, 120.0))
+      << d.err();
+  const std::int64_t late_start = realtime_ns();
+  Process late(tool(AKFILC_MONITOR_PATH, {"--json", "--duration", "2"}), dir + "/late.json",
+               dir + "/late.err");
+  const auto late_st = late.wait(20.0);
+  EXPECT_TRUE(late_st.exited && late_st.code == 0) << test::describe(late_st) << late.err();
+  {
+    bool got_state = false, x = false, y = false;
+    for (const auto& j : json_lines(late.out())) {
+      const double after_s = static_cast<double>(j.value("received_ns", 0LL) - late_start) * 1e-9;
+      const std::string topic = j.value("topic", "");
+      if (topic == "akfilc/state" && after_s < 2.0) got_state = true;
+      if (topic == "akfilc/trial_status" && after_s < 2.0 && j.value("trial", -1) >= 9) {
+        (j.value("axis", "") == "X" ? x : y) = true;
+      }
+    }
+    EXPECT_TRUE(got_state && x && y)
+        << "late monitor: state " << got_state << " X " << x << " Y " << y << "\n"
+        << late.out();
+  }
+
+  // After the 20 trials the daemon waits at home (when_done: idle) until told to stop.
+  ASSERT_TRUE(
+      test::wait_until([&] { return d.err().find("state Finished") != std::string::npos; }, 120.0))
+      << d.err();
+  Process ctl(tool(AKFILC_CTL_PATH, {"--timeout", "10", "stop"}), dir + "/ctl.out",
+              dir + "/ctl.err");
+  const auto ctl_st = ctl.wait(30.0);
+  EXPECT_TRUE(ctl_st.exited && ctl_st.code == 0)
+      << test::describe(ctl_st) << ctl.out() << ctl.err();
+  const auto st = d.wait(30.0);
   const std::string log = d.err();
+  monitor.signal(SIGTERM);
+  monitor.wait(10.0);
   sim.signal(SIGTERM);
   const auto sim_st = sim.wait(10.0);
   std::this_thread::sleep_for(std::chrono::milliseconds(100));  // candump writes the last frames
@@ -59,6 +139,7 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
   ASSERT_TRUE(st.exited && st.code == 0) << test::describe(st) << "\n" << log;
   EXPECT_TRUE(sim_st.exited && sim_st.code == 0) << test::describe(sim_st) << "\n" << sim.out();
   EXPECT_NE(log.find("bus: SocketCAN vcan0"), std::string::npos) << log;
+  EXPECT_NE(log.find("command stop"), std::string::npos) << log;
 
   const auto lines = test::trial_lines(log);
   ASSERT_EQ(lines.size(), static_cast<std::size_t>(kTrials)) << log;
@@ -100,6 +181,40 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
     EXPECT_LT(got, 2.0 * off) << "axis " << j;
     EXPECT_LT(got, 0.01 * lines.front().mae[j]) << "axis " << j;
   }
+  // The monitor saw every trial's status of both axes, in order, with the daemon's MAE (its log
+  // prints three digits), and how long after the trial's end each arrived.
+  {
+    std::map<std::string, std::vector<nlohmann::json>> by_axis;
+    std::vector<double> latency_ms;
+    for (const auto& j : json_lines(monitor.out())) {
+      if (j.value("topic", "") != "akfilc/trial_status") continue;
+      by_axis[j.value("axis", "")].push_back(j);
+      latency_ms.push_back(
+          static_cast<double>(j.value("received_ns", 0LL) - j.value("trial_end_ns", 0LL)) * 1e-6);
+    }
+    const char* axes[] = {"X", "Y"};
+    for (std::size_t a = 0; a < 2; ++a) {
+      const auto& v = by_axis[axes[a]];
+      ASSERT_EQ(v.size(), static_cast<std::size_t>(kTrials)) << axes[a] << "\n" << monitor.out();
+      for (int i = 0; i < kTrials; ++i) {
+        const auto& j = v[static_cast<std::size_t>(i)];
+        EXPECT_EQ(j.value("trial", -1), i) << axes[a];
+        const double logged = lines[static_cast<std::size_t>(i)].mae[a];
+        if (j["mae"].is_number() && std::isfinite(logged)) {
+          EXPECT_NEAR(j["mae"].get<double>(), logged, 0.01 * logged) << axes[a] << " trial " << i;
+        }
+      }
+    }
+    std::sort(latency_ms.begin(), latency_ms.end());
+    if (!latency_ms.empty()) {
+      const double p50 = latency_ms[latency_ms.size() / 2];
+      std::printf("trial end -> monitor: p50 %.1f ms, max %.1f ms over %zu statuses\n", p50,
+                  latency_ms.back(), latency_ms.size());
+      RecordProperty("status_latency_p50_ms", std::to_string(p50));
+      RecordProperty("status_latency_max_ms", std::to_string(latency_ms.back()));
+    }
+  }
+
   const auto loaded =
       persistence::load_state(state, daemon::learning_hash(daemon::load_daemon_config(cfg)));
   ASSERT_EQ(loaded.status, persistence::LoadStatus::loaded) << loaded.message;
@@ -109,13 +224,24 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
   std::ifstream in(dump);
   can::canopen::Decoder decoder;
   std::size_t syncs = 0, tpdo = 0, rpdo = 0, heartbeats = 0, frames = 0;
+  bool quick_stopped[2] = {false, false};
+  bool disabled[2] = {false, false};
   for (std::string line; std::getline(in, line);) {
     ++frames;
     const auto frame = can::parse_frame(line);
     ASSERT_TRUE(frame.has_value()) << "unparsable candump line: " << line;
     const auto r = decoder.decode(*frame);
     ASSERT_TRUE(r.ok()) << line << ": " << to_string(r.reason());
-    if (r.get<can::canopen::Sync>()) ++syncs;
+    if (r.get<can::canopen::Sync>()) {
+      ++syncs;
+      quick_stopped[0] = quick_stopped[1] = disabled[0] = disabled[1] = false;
+    }
+    if (const auto* p = r.get<can::canopen::Rpdo1>();
+        p != nullptr && p->node.value() >= 1 && p->node.value() <= 2) {
+      const std::size_t n = p->node.value() - 1U;
+      if (p->controlword == 0x0002) quick_stopped[n] = true;
+      if (p->controlword == 0x0000 && quick_stopped[n]) disabled[n] = true;
+    }
     if (r.get<can::canopen::Tpdo1>()) ++tpdo;
     if (r.get<can::canopen::Rpdo1>()) ++rpdo;
     if (r.get<can::canopen::Heartbeat>()) ++heartbeats;
@@ -126,5 +252,10 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
   EXPECT_GE(tpdo, 2 * 9 * kSamples / 10);
   EXPECT_GE(rpdo, 2 * 9 * kSamples / 10);
   EXPECT_GT(heartbeats, 20U);
+  // The stop command: after the last SYNC, quick stop (0x0002) and disable voltage (0x0000) to
+  // both drives.
+  EXPECT_TRUE(quick_stopped[0] && quick_stopped[1] && disabled[0] && disabled[1])
+      << "quick stop " << quick_stopped[0] << quick_stopped[1] << " disable " << disabled[0]
+      << disabled[1];
   RecordProperty("candump_frames", std::to_string(frames));
 }

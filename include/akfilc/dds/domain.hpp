@@ -4,7 +4,7 @@
 // topics of src/dds/akfilc.idl with their QoS, and small RAII and sample helpers. Nothing here
 // knows the controller; the daemon's publisher and command server are in src/ops.
 //
-// QoS per topic (why, in topics.cpp):
+// QoS per topic (why, in domain.cpp: topic_qos):
 //   state, trial_status, loop_stats: reliable, transient-local, keep-last 1 per key: a monitor
 //       started late gets the current picture at once; a slow reader never blocks the writer.
 //   trace: best-effort, volatile, keep-last 1: large, for plotting; never able to block.
