@@ -13,6 +13,7 @@
 #include <string>
 #include <unistd.h>
 
+#include "cli.hpp"
 #include <akfilc/dds/client.hpp>
 #include <akfilc/dds/domain.hpp>
 
@@ -43,8 +44,7 @@ constexpr const char* kUsage =
     "within the timeout.\n";
 
 [[noreturn]] void usage_error(const std::string& what) {
-  std::cerr << "akf-ilc-ctl: " << what << "\n" << kUsage;
-  std::exit(2);
+  akfilc::apps::usage_exit("akf-ilc-ctl", what, kUsage);
 }
 
 std::string default_sender() {

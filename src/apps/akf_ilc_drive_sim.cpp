@@ -16,6 +16,7 @@
 #include <iostream>
 #include <string>
 
+#include "cli.hpp"
 #include <akfilc/can/socketcan_bus.hpp>
 #include <akfilc/config/yaml_reader.hpp>
 #include <akfilc/drive/drive_sim.hpp>
@@ -39,8 +40,7 @@ constexpr const char* kUsage =
     "         [--glitch-trial I] [--glitch-sample K] [--glitch-value V] [--check-config]\n";
 
 [[noreturn]] void usage_error(const std::string& what) {
-  std::cerr << "akf-ilc-drive-sim: " << what << "\n" << kUsage;
-  std::exit(2);
+  akfilc::apps::usage_exit("akf-ilc-drive-sim", what, kUsage);
 }
 
 double number(const char* s, const char* what, double lo, double hi) {

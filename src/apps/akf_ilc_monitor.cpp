@@ -26,9 +26,11 @@
 #include <unistd.h>
 #include <vector>
 
+#include "cli.hpp"
 #include <akfilc/dds/convergence_plot.hpp>
 #include <akfilc/dds/domain.hpp>
 #include <akfilc/dds/json.hpp>
+#include <akfilc/runtime/realtime.hpp>
 
 namespace dds = akfilc::dds;
 
@@ -54,14 +56,7 @@ constexpr const char* kUsage =
     "--until-state was met, or a runtime error; 2 bad command line or DDS configuration.\n";
 
 [[noreturn]] void usage_error(const std::string& what) {
-  std::cerr << "akf-ilc-monitor: " << what << "\n" << kUsage;
-  std::exit(2);
-}
-
-std::int64_t realtime_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+  akfilc::apps::usage_exit("akf-ilc-monitor", what, kUsage);
 }
 
 double steady_s() {
@@ -398,7 +393,7 @@ class Monitor {
     for (;;) {
       const dds_return_t n = dds_take(reader, samples, infos, kMax, kMax);
       if (n <= 0) return;
-      const std::int64_t received = realtime_ns();
+      const std::int64_t received = akfilc::runtime::realtime_ns();
       for (int i = 0; i < n; ++i) {
         if (infos[i].valid_data) {
           f(*static_cast<const T*>(samples[i]), received);
@@ -543,7 +538,7 @@ class Monitor {
     const double now = steady_s();
     o << "akf-ilc-monitor   domain " << opt_.domain << "   "
       << (opt_.machine.empty() ? "all machines" : "machine " + opt_.machine) << "   "
-      << clock_text(realtime_ns()) << "   (Ctrl-C to quit)\n\n";
+      << clock_text(akfilc::runtime::realtime_ns()) << "   (Ctrl-C to quit)\n\n";
     if (machines_.empty()) o << "waiting for akf-ilcd on domain " << opt_.domain << " ...\n";
     for (const auto& [id, m] : machines_) {
       o << id;

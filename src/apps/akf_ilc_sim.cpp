@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "cli.hpp"
 #include <akfilc/config/yaml_reader.hpp>
 #include <akfilc/experiment/report.hpp>
 #include <akfilc/experiment/runner.hpp>
@@ -44,8 +45,7 @@ std::vector<std::string> split(const std::string& s) {
 }
 
 [[noreturn]] void usage_error(const std::string& what) {
-  std::cerr << "akf-ilc-sim: " << what << "\n" << kUsage;
-  std::exit(2);
+  akfilc::apps::usage_exit("akf-ilc-sim", what, kUsage);
 }
 
 long parse_long(const char* s, const char* what, long lo, long hi) {

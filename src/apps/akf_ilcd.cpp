@@ -27,6 +27,7 @@
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "cli.hpp"
 #include <akfilc/can/in_memory_bus.hpp>
 #include <akfilc/can/socketcan_bus.hpp>
 #include <akfilc/config/yaml_reader.hpp>
@@ -57,8 +58,7 @@ constexpr const char* kUsage =
     "  --out DIR         write trials.csv and traces.csv (for tools/plot-experiment) there\n";
 
 [[noreturn]] void usage_error(const std::string& what) {
-  std::cerr << "akf-ilcd: " << what << "\n" << kUsage;
-  std::exit(2);
+  apps::usage_exit("akf-ilcd", what, kUsage);
 }
 
 std::shared_ptr<spdlog::logger> make_logger(const std::string& level) {
