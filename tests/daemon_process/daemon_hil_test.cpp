@@ -259,3 +259,82 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
       << disabled[1];
   RecordProperty("candump_frames", std::to_string(frames));
 }
+
+// Issue 6, heartbeat loss over vcan: akf-ilc-drive-sim stops its heartbeats mid-run. The daemon
+// quick-stops within three heartbeat periods of the last heartbeat, faults with the reason, keeps
+// the learned state, and sends no further target to the drives (read off the candump log).
+TEST(DaemonOverVcan, HeartbeatLossQuickStopsWithinThreePeriodsAndNothingMovesAfter) {
+  ASSERT_TRUE(std::filesystem::exists(std::string("/sys/class/net/") + kInterface))
+      << kInterface << " is missing: run this test through tools/vcan-vm";
+  const std::string dir = test::fresh_dir("hil_heartbeat");
+  const std::string state = dir + "/state";
+  const std::string cfg = test::derived_config(
+      dir, "vcan.yaml", "config/vcan.yaml",
+      {{"state_dir: out/state-vcan", "state_dir: " + state},
+       {"trials: 50", "trials: 10"},
+       {"enabled: true", "enabled: false"},  // no DDS in this one
+       {"config: dds/loopback.xml", "config: " + test::source_path("config/dds/loopback.xml")}});
+  std::filesystem::create_directories(AKFILC_ARTIFACT_DIR);
+  const std::string dump = std::string(AKFILC_ARTIFACT_DIR) + "/candump-heartbeat-loss.log";
+  Process candump({"candump", "-L", kInterface}, dump, dir + "/candump.err");
+  ASSERT_TRUE(candump.started());
+  // Heartbeats every 0.1 s until 5 s after the drives start: the loss falls in trial 1 or 2.
+  Process sim({AKFILC_DRIVE_SIM_PATH, test::source_path("config/drive-sim.yaml"), "--interface",
+               kInterface, "--heartbeat-stop-after", "5"},
+              dir + "/drive-sim.out", "");
+  ASSERT_TRUE(sim.started());
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  Process d({AKFILC_DAEMON_PATH, cfg}, dir + "/akf-ilcd.out", dir + "/akf-ilcd.err");
+  const auto st = d.wait(60.0);
+  const std::string log = d.err();
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // anything the daemon still sent
+  sim.signal(SIGTERM);
+  sim.wait(10.0);
+  candump.signal(SIGINT);
+  candump.wait(10.0);
+  ASSERT_TRUE(st.exited && st.code == 3)
+      << "a faulted daemon exits 3: " << test::describe(st) << "\n"
+      << log;
+  EXPECT_NE(log.find("drive heartbeat lost"), std::string::npos) << log;
+
+  // The bus: the last heartbeat of each drive, then the master's quick stop, then no target.
+  std::ifstream in(dump);
+  can::canopen::Decoder decoder;
+  using Clock = can::FrameClock;
+  std::optional<Clock::time_point> last_heartbeat, quick_stop;
+  std::size_t after_stop_targets = 0, after_stop_syncs = 0;
+  for (std::string line; std::getline(in, line);) {
+    const auto frame = can::parse_frame(line);
+    ASSERT_TRUE(frame.has_value()) << line;
+    const auto r = decoder.decode(*frame);
+    if (!r.ok()) continue;
+    if (r.get<can::canopen::Heartbeat>() != nullptr && !quick_stop)
+      last_heartbeat = frame->timestamp;
+    if (const auto* p = r.get<can::canopen::Rpdo1>()) {
+      if (!quick_stop && p->controlword == 0x0002) {
+        quick_stop = frame->timestamp;
+      } else if (quick_stop && (p->command != 0 || (p->controlword & 0x000F) == 0x000F)) {
+        ++after_stop_targets;  // a target or "enable operation" after the quick stop
+      }
+    }
+    if (quick_stop && r.get<can::canopen::Sync>() != nullptr) ++after_stop_syncs;
+  }
+  ASSERT_TRUE(last_heartbeat.has_value() && quick_stop.has_value()) << dump;
+  const double reaction_s = std::chrono::duration<double>(*quick_stop - *last_heartbeat).count();
+  std::printf(
+      "heartbeat loss: quick stop %.3f s after the last heartbeat (period 0.1 s, timeout "
+      "0.25 s)\n",
+      reaction_s);
+  RecordProperty("heartbeat_reaction_s", std::to_string(reaction_s));
+  EXPECT_LE(reaction_s, 3 * 0.1 + 0.02) << "within three heartbeat periods (+ one 10 ms tick)";
+  EXPECT_EQ(after_stop_targets, 0U) << "targets sent after the quick stop";
+  EXPECT_EQ(after_stop_syncs, 0U) << "SYNC (the drives step) after the quick stop";
+
+  // The learned state is there, at the first trial not completed.
+  const auto lines = test::trial_lines(log);
+  const auto loaded =
+      persistence::load_state(state, daemon::learning_hash(daemon::load_daemon_config(cfg)));
+  ASSERT_EQ(loaded.status, persistence::LoadStatus::loaded) << loaded.message;
+  EXPECT_EQ(loaded.state.next_trial, static_cast<std::int64_t>(lines.size())) << log;
+  EXPECT_GE(lines.size(), 1U) << "the loss was meant to fall after trial 0";
+}
