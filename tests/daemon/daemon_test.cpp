@@ -261,6 +261,33 @@ TEST(DaemonSafety, HeavyFrameLossMeansTrialsAreNotLearnedFromAndNothingIsLost) {
     EXPECT_FALSE(rep.learned) << "trial " << rep.trial << " with about 10 % lost";
 }
 
+// Issue 6: 1 % of the drives' frames lost. Missing samples are marked and skipped by the filters,
+// every trial is still learned from (about 2 of 201 samples lost, under max_bad_fraction), and
+// the steady-state error stays within 2x of the lossless run's.
+TEST(DaemonSafety, OnePercentFrameLossLearnsOnWithinTwiceTheLosslessError) {
+  const auto set = [](double drop) {
+    return [drop](daemon::DaemonConfig& c) {
+      c.trial.period = 0.002;  // 500 Hz, as the end-to-end test
+      c.bus.simulation.faults.drop_fraction = drop;
+    };
+  };
+  const auto lossy = run_with("d_drop1", set(0.01), 30);
+  const auto clean = run_with("d_drop0", set(0.0), 30);
+  ASSERT_EQ(lossy.reports.size(), 30U) << daemon::to_string(lossy.state);
+  ASSERT_EQ(clean.reports.size(), 30U) << daemon::to_string(clean.state);
+  EXPECT_EQ(lossy.state, Lifecycle::finished);
+  EXPECT_GT(lossy.missing, 30U * 2U * 201U / 200U) << "about 1 % of 2 x 201 samples per trial";
+  EXPECT_EQ(lossy.rejected, 0U) << "a lost frame is missing, never taken for another sample";
+  for (const auto& r : lossy.reports) EXPECT_TRUE(r.learned) << "trial " << r.trial;
+  for (std::size_t j = 0; j < 2; ++j) {
+    const double with_loss = mean_mae(lossy.reports, j, 20);
+    const double without = mean_mae(clean.reports, j, 20);
+    std::printf("axis %zu: mean MAE of trials 20-29 with 1 %% loss %.3e, lossless %.3e (%.2fx)\n",
+                j, with_loss, without, with_loss / without);
+    EXPECT_LT(with_loss, 2.0 * without) << "axis " << j;
+  }
+}
+
 TEST(DaemonSafety, DivergingModelFaults) {
   const auto r = run_with(
       "d_div",
