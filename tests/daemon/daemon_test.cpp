@@ -169,12 +169,12 @@ struct FaultRun {
   std::uint64_t rejected, missing;
 };
 FaultRun run_with(const std::string& name, const std::function<void(daemon::DaemonConfig&)>& change,
-                  int trials) {
+                  int trials, double timeout_s = 30.0) {
   auto cfg = test::fast_config(test::fresh_dir(name), trials);
   change(cfg);
   test::Harness h(cfg, nullptr);
   FaultRun out;
-  out.reports = h.run(30.0);
+  out.reports = h.run(timeout_s);
   out.state = h.ctl().state();
   out.reason = h.ctl().fault_reason();
   out.events = h.events();
@@ -271,8 +271,9 @@ TEST(DaemonSafety, OnePercentFrameLossLearnsOnWithinTwiceTheLosslessError) {
       c.bus.simulation.faults.drop_fraction = drop;
     };
   };
-  const auto lossy = run_with("d_drop1", set(0.01), 30);
-  const auto clean = run_with("d_drop0", set(0.0), 30);
+  // 12 s each when the machine is free; the timeout leaves room for a loaded one.
+  const auto lossy = run_with("d_drop1", set(0.01), 30, 120.0);
+  const auto clean = run_with("d_drop0", set(0.0), 30, 120.0);
   ASSERT_EQ(lossy.reports.size(), 30U) << daemon::to_string(lossy.state);
   ASSERT_EQ(clean.reports.size(), 30U) << daemon::to_string(clean.state);
   EXPECT_EQ(lossy.state, Lifecycle::finished);
