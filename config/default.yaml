@@ -58,6 +58,7 @@ trial:
   learning_timeout: 1.0            # s at home waiting for the next input before counting it late
   autostart: true                  # false: bring the drives up and wait at home for a start command
   when_done: exit                  # after the trials: exit, or idle (wait at home for a start command)
+  on_fault: exit                   # exit (status 3), or wait (drives disabled) for akf-ilc-ctl reset-fault
 
 learning:
   q: 1000                          # Q = q I, tracking weight

@@ -52,6 +52,8 @@ trial:
   autostart: false                 # a service must not move the machine at boot: the drives are
                                    # enabled at home and wait for `akf-ilc-ctl start N`
   when_done: idle                  # after a start N, wait at home for the next command
+  on_fault: wait                   # in Fault, drives disabled: wait for `akf-ilc-ctl reset-fault`
+                                   # (or stop); exit: status 3 and systemd restarts the daemon
 
 learning:
   q: 1000                          # tracking weight; lower q for gentler updates on a new machine

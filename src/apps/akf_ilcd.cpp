@@ -138,6 +138,12 @@ void log_event(const daemon::Event& e, const daemon::DaemonConfig& c) {
     case T::learning_reset:
       spdlog::warn("learning reset: nominal models, trial 0; waiting for a start command");
       break;
+    case T::fault_cleared:
+      spdlog::warn(
+          "fault reset by command ({}): bringing the drives up again; trial {} runs again "
+          "from its start",
+          daemon::to_string(e.reason), e.trial);
+      break;
   }
 }
 
@@ -317,9 +323,7 @@ int main(int argc, char** argv) {
             stop_command.store(true);
             return {true, "stopping: drives quick-stopped and disabled, learned state kept"};
           case ops::CommandKind::reset_fault:
-            return {false,
-                    "not supported by this version: a faulted daemon exits (status 3) and "
-                    "systemd restarts it"};
+            return ctl.request_reset_fault();
         }
         return {false, "unknown command"};
       };
@@ -346,6 +350,12 @@ int main(int argc, char** argv) {
         snapshot.emcy_code = e->code;
         snapshot.fault_value = e->value;
       }
+      if (e != nullptr && e->type == daemon::Event::Type::fault_cleared) {
+        snapshot.fault = daemon::FaultReason::none;
+        snapshot.fault_axis = -1;
+        snapshot.emcy_code = 0;
+        snapshot.fault_value = 0.0;
+      }
       snapshot.state =
           e != nullptr && e->type == daemon::Event::Type::state ? e->state : ctl.state();
       snapshot.trial =
@@ -361,8 +371,15 @@ int main(int argc, char** argv) {
       daemon::Event e;
       while (ctl.pop_event(e)) {
         log_event(e, cfg);
-        if (e.type == daemon::Event::Type::state || e.type == daemon::Event::Type::fault)
+        if (e.type == daemon::Event::Type::state || e.type == daemon::Event::Type::fault ||
+            e.type == daemon::Event::Type::fault_cleared)
           publish_state(&e);
+        if (e.type == daemon::Event::Type::fault && !stopping &&
+            cfg.trial.on_fault == daemon::TrialConfig::OnFault::wait) {
+          spdlog::warn(
+              "waiting in Fault with the drives disabled: akf-ilc-ctl reset-fault once "
+              "the cause is gone (or stop)");
+        }
         // Idle after bring-up: the drives are enabled, the start is complete for systemd.
         if (e.type == daemon::Event::Type::state && e.state == daemon::Lifecycle::idle) {
           if (notifier.ready(ctl.cycles()) < 0)
@@ -416,10 +433,11 @@ int main(int argc, char** argv) {
         publish_state(nullptr);
       }
       notifier.poll(ctl.cycles());  // WATCHDOG=1 only if the loop advanced since the last one
-      if (ctl.state() == daemon::Lifecycle::fault && !stopping) {
-        // Until operators can reset a fault remotely, a faulted daemon exits (status 3) with the
-        // drives disabled and the learned state as persisted; systemd's Restart=on-failure then
-        // brings it back, resuming from that state.
+      if (ctl.state() == daemon::Lifecycle::fault && !stopping &&
+          cfg.trial.on_fault == daemon::TrialConfig::OnFault::exit) {
+        // trial.on_fault: exit. A faulted daemon exits (status 3) with the drives disabled and
+        // the learned state as persisted; systemd's Restart=on-failure then brings it back,
+        // resuming from that state. (on_fault: wait stays for an operator's reset-fault.)
         stopping = true;
         ctl.request_stop();
       }

@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <sys/eventfd.h>
 #include <thread>
+#include <time.h>
 #include <unistd.h>
 
 #include <akfilc/can/in_memory_bus.hpp>
@@ -33,15 +34,18 @@ struct Segment {
   explicit Segment(std::size_t capacity) : queue_capacity(capacity) {}
 
   void lock() noexcept {
-    // Spin briefly (the holder copies a few frames), then yield: if the holder was preempted,
-    // spinning on would only keep it from running on this core.
+    // Spin briefly (the holder copies a few frames), then sleep: if the holder was preempted,
+    // spinning on would only keep it from running on this core. Not sched_yield(): under
+    // SCHED_FIFO it only lets threads of the spinner's own priority run, and the holder is
+    // usually of a lower one (the drive thread below the loop).
     int spins = 0;
     while (busy.test_and_set(std::memory_order_acquire)) {
       while (busy.test(std::memory_order_relaxed)) {
         if (++spins < 200) {
           cpu_relax();
         } else {
-          std::this_thread::yield();
+          const timespec nap{0, 20000};
+          nanosleep(&nap, nullptr);
           spins = 0;
         }
       }

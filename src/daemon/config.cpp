@@ -420,6 +420,9 @@ DaemonConfig load_daemon_config(const std::string& path) {
                       ? TrialConfig::WhenDone::idle
                       : TrialConfig::WhenDone::exit;
     t.autostart = trial->boolean("autostart", t.autostart);
+    t.on_fault = trial->choice("on_fault", "exit", {"exit", "wait"}) == "wait"
+                     ? TrialConfig::OnFault::wait
+                     : TrialConfig::OnFault::exit;
     trial->finish();
   }
   if (t.reference_name == "paper") {
@@ -541,6 +544,12 @@ DaemonConfig load_daemon_config(const std::string& path) {
     d.traces = m->boolean("traces", d.traces);
     d.stats_period = m->number("stats_period", d.stats_period, Range::closed(0.05, 3600));
     m->finish();
+  }
+  // Waiting in Fault is only useful if an operator can reset it: over DDS (akf-ilc-ctl).
+  if (t.on_fault == TrialConfig::OnFault::wait && !c.dds.enabled && trial) {
+    trial->fail("on_fault",
+                "wait needs dds.enabled: true (reset-fault comes from akf-ilc-ctl over DDS); use "
+                "exit");
   }
 
   // The simulated drives: the scenario's plants with the daemon's node ids and scales, exactly

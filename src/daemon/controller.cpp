@@ -55,6 +55,8 @@ const char* to_string(FaultReason r) noexcept {
       return "drive rebooted";
     case FaultReason::divergence:
       return "learning diverged";
+    case FaultReason::error_passive:
+      return "CAN bus error-passive";
   }
   return "?";
 }
@@ -91,6 +93,8 @@ FaultReason from_master(drive::MasterFault f) noexcept {
       return FaultReason::bus_off;
     case drive::MasterFault::boot_up:
       return FaultReason::boot_up;
+    case drive::MasterFault::error_passive:
+      return FaultReason::error_passive;
     case drive::MasterFault::none:
       break;
   }
@@ -202,6 +206,8 @@ void Controller::set_state(Lifecycle s, std::int64_t trial) noexcept {
 
 void Controller::enter_fault(FaultReason r, int axis, std::uint16_t code, double value) {
   if (phase_ == Phase::fault) return;
+  // A reset of learning in progress goes on after a fault reset (the learner owns it).
+  after_connecting_ = phase_ == Phase::resetting ? Phase::resetting : Phase::wait_input;
   master_.quick_stop();
   master_.disable();
   if (phase_ == Phase::running && hooks_.trial_finished != nullptr) hooks_.trial_finished();
@@ -230,13 +236,11 @@ void Controller::loop_main() {
       {cfg_.realtime.priority, cfg_.realtime.cpu, cfg_.realtime.lock_memory});
   events_.push(rt);
   set_state(Lifecycle::connecting, trial_);
-  if (!master_.bring_up(cfg_.trial.period, cfg_.bus.bring_up_timeout)) {
-    const FaultReason r =
-        master_.faulted() ? from_master(master_.fault().fault) : FaultReason::bring_up_failed;
-    enter_fault(r, master_.fault().axis, master_.fault().emcy_code, 0.0);
-  } else {
-    set_state(Lifecycle::idle, trial_);
-  }
+  // The bring-up runs in the loop's own ticks (connecting_tick): the cycle counter, and with it
+  // the systemd watchdog, advances while the drives come up, and a stop is honoured at once.
+  master_.begin_bring_up(static_cast<double>(runtime::monotonic_ns()) * 1e-9,
+                         cfg_.bus.bring_up_timeout);
+  phase_ = Phase::connecting;
   const auto period_ns = static_cast<std::int64_t>(std::llround(cfg_.trial.period * 1e9));
   std::int64_t next = runtime::monotonic_ns();
   wait_since_ns_ = next;
@@ -267,7 +271,8 @@ void Controller::loop_main() {
 void Controller::tick(std::int64_t now_ns) {
   const double now_s = static_cast<double>(now_ns) * 1e-9;
   master_.poll(now_s);
-  master_.check_heartbeats(now_s);
+  // While connecting, a node's heartbeat may not have started yet (the bring-up times it out).
+  if (phase_ != Phase::connecting) master_.check_heartbeats(now_s);
   if (stop_requested_.load(std::memory_order_acquire)) {
     // Finish here (the sample in progress is complete: every tick is one whole sample).
     if (phase_ == Phase::running && hooks_.trial_finished != nullptr) hooks_.trial_finished();
@@ -294,6 +299,13 @@ void Controller::tick(std::int64_t now_ns) {
     }
   }
   switch (phase_) {
+    case Phase::connecting:
+      connecting_tick(now_ns);
+      break;
+    case Phase::fault:
+      if (fault_reset_requested_.exchange(false, std::memory_order_acq_rel))
+        recover_from_fault(now_ns);
+      break;
     case Phase::wait_input: {
       if (reset_requested_.load(std::memory_order_acquire)) {
         // Reset of learning: hand this trial's slot (and with it the estimators, which the loop
@@ -344,10 +356,47 @@ void Controller::tick(std::int64_t now_ns) {
       }
       break;
     case Phase::homing:
-    case Phase::fault:
     case Phase::stopping:
       break;
   }
+}
+
+void Controller::connecting_tick(std::int64_t now_ns) {
+  const double now_s = static_cast<double>(now_ns) * 1e-9;
+  switch (master_.bring_up_step(now_s)) {
+    case drive::CanMaster::BringUp::pending:
+      return;
+    case drive::CanMaster::BringUp::failed: {
+      const FaultReason r =
+          master_.faulted() ? from_master(master_.fault().fault) : FaultReason::bring_up_failed;
+      phase_ = after_connecting_;  // not Running (nothing to restore); a reset of learning goes on
+      enter_fault(r, master_.fault().axis, master_.fault().emcy_code, 0.0);
+      return;
+    }
+    case drive::CanMaster::BringUp::done:
+      break;
+  }
+  phase_ = after_connecting_;
+  after_connecting_ = Phase::wait_input;
+  wait_since_ns_ = now_ns;
+  late_reported_ = false;
+  set_state(Lifecycle::idle, trial_);
+}
+
+void Controller::recover_from_fault(std::int64_t now_ns) {
+  // The cause was checked by request_reset_fault (the bus is back); the drives' own faults are
+  // reset by the bring-up (the controlword's fault-reset edge), a rebooted node is NMT-started.
+  // The interrupted trial's filter state was restored in enter_fault and its slot is still the
+  // loop's, so begin_trial runs it again from its start.
+  const FaultReason cleared = fault_reason_.exchange(FaultReason::none, std::memory_order_acq_rel);
+  master_.recover(static_cast<double>(now_ns) * 1e-9, cfg_.bus.bring_up_timeout);
+  phase_ = Phase::connecting;
+  Event e;
+  e.type = Event::Type::fault_cleared;
+  e.reason = cleared;
+  e.trial = static_cast<std::int32_t>(trial_);
+  events_.push(e);
+  set_state(Lifecycle::connecting, trial_);
 }
 
 bool Controller::at_home_waiting(std::int64_t now_ns) {
@@ -414,12 +463,36 @@ CommandResult Controller::request_pause() {
   if (done() || stop_requested_.load(std::memory_order_acquire))
     return {false, "the daemon is stopping"};
   const Lifecycle s = state();
-  if (s == Lifecycle::fault) return {false, "in Fault: nothing to pause"};
   if (s == Lifecycle::finished) return {false, "the run is finished: nothing to pause"};
   if (pause_.exchange(true, std::memory_order_acq_rel)) return {true, "already paused"};
+  if (s == Lifecycle::fault) return {true, "paused: after a fault reset the axes wait at home"};
   return {true, s == Lifecycle::running || s == Lifecycle::homing
                     ? "pausing after trial " + std::to_string(next_trial())
                     : std::string("paused at home")};
+}
+
+CommandResult Controller::request_reset_fault() {
+  if (done() || stop_requested_.load(std::memory_order_acquire))
+    return {false, "the daemon is stopping"};
+  if (state() != Lifecycle::fault)
+    return {false, std::string("not in Fault (") + to_string(state()) + ")"};
+  const FaultReason r = fault_reason();
+  if (r == FaultReason::divergence) {
+    return {false,
+            "learning diverged: the learner has stopped; restart the daemon (it resumes from the "
+            "last state persisted before the divergence) or start it with --reset-learning"};
+  }
+  const can::BusState b = bus_.status().state;
+  if (b == can::BusState::bus_off || b == can::BusState::error_passive) {
+    return {false, "the CAN bus is still " + std::string(can::to_string(b)) +
+                       ": fix the bus (wiring, termination, bit rate) and restart the controller "
+                       "(ip link set DEV down; ip link set DEV up) first"};
+  }
+  if (fault_reset_requested_.exchange(true, std::memory_order_acq_rel))
+    return {true, "a fault reset is already in progress"};
+  return {true, std::string("resetting the fault (") + to_string(r) +
+                    "): bringing the drives up again; trial " + std::to_string(next_trial()) +
+                    " runs again from its start"};
 }
 
 CommandResult Controller::request_resume() {

@@ -27,6 +27,8 @@ std::string_view to_string(MasterFault f) noexcept {
       return "drive fault";
     case MasterFault::bus_off:
       return "bus off";
+    case MasterFault::error_passive:
+      return "bus error-passive";
     case MasterFault::boot_up:
       return "unexpected boot-up";
   }
@@ -90,7 +92,12 @@ void CanMaster::poll(double now) noexcept {
         raise(MasterFault::emcy, j, e->error_code, e->error_register);
     }
   }
-  if (bus_.status().state == can::BusState::bus_off) raise(MasterFault::bus_off, -1);
+  // The bus itself: bus-off means no frame reaches the drives any more; error-passive that the
+  // controller's error counters passed 127, i.e. frames are failing often enough that the next
+  // step is bus-off. A machine in motion stops at the first of the two.
+  const can::BusState bs = bus_.status().state;
+  if (bs == can::BusState::bus_off) raise(MasterFault::bus_off, -1);
+  if (bs == can::BusState::error_passive) raise(MasterFault::error_passive, -1);
 }
 
 void CanMaster::check_heartbeats(double now) noexcept {
@@ -132,49 +139,74 @@ bool CanMaster::all_fresh() const noexcept {
 }
 
 bool CanMaster::bring_up(double period, double timeout) {
-  const double t0 = monotonic_seconds();
-  for (std::size_t j = 0; j < axes_count_; ++j) last_heartbeat_[j] = t0;
-  double last_nmt = -1.0;
-  const double zero[kMaxAxes] = {};
-  const auto nap = std::chrono::duration<double>(period);
-  while (monotonic_seconds() - t0 < timeout) {
+  begin_bring_up(monotonic_seconds(), timeout);
+  const auto ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(period))
+          .count();
+  while (true) {
     const double now = monotonic_seconds();
     poll(now);
-    if (faulted()) return false;
-    // NMT start until every node answers SYNC with TPDO1 (they only do once operational): a
-    // drive that boots after the master, or missed the first command, still comes up.
-    bool all_talking = true;
-    for (std::size_t j = 0; j < axes_count_; ++j)
-      all_talking = all_talking && feedback_[j].received > 0;
-    if (!all_talking && now - last_nmt >= 0.1) {
-      (void)bus_.send(co::encode(co::Nmt{co::NmtCommand::start, std::nullopt}));
-      last_nmt = now;
-    }
-    bool all = true;
-    for (std::size_t j = 0; j < axes_count_; ++j) {
-      const auto st = ds::state_from_statusword(feedback_[j].statusword);
-      const bool enabled = feedback_[j].received > 0 && st == ds::State::operation_enabled;
-      all = all && enabled;
-      controlword_[j] = drive_[j].toward_operation_enabled(feedback_[j].statusword,
-                                                           ds::DriveMaster::FaultPolicy::reset);
-    }
-    if (all) {
-      running_ = true;
-      const double now2 = monotonic_seconds();
-      for (std::size_t j = 0; j < axes_count_; ++j) {
-        if (!heartbeat_seen_[j]) last_heartbeat_[j] = now2;
-      }
-      return true;
-    }
-    send_commands(zero);
-    send_sync();
+    const BringUp r = bring_up_step(now);
+    if (r != BringUp::pending) return r == BringUp::done;
     struct timespec ts {};
-    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(nap).count();
     ts.tv_sec = static_cast<time_t>(ns / 1000000000);
     ts.tv_nsec = static_cast<long>(ns % 1000000000);
     nanosleep(&ts, nullptr);
   }
-  return false;
+}
+
+void CanMaster::begin_bring_up(double now, double timeout) noexcept {
+  bring_up_start_ = now;
+  bring_up_timeout_ = timeout;
+  last_nmt_ = -1.0;
+  running_ = false;
+  for (std::size_t j = 0; j < axes_count_; ++j) last_heartbeat_[j] = now;
+}
+
+CanMaster::BringUp CanMaster::bring_up_step(double now) noexcept {
+  if (faulted()) return BringUp::failed;
+  if (now - bring_up_start_ >= bring_up_timeout_) return BringUp::failed;
+  // NMT start until every node answers SYNC with TPDO1 (they only do once operational): a
+  // drive that boots after the master, or missed the first command, still comes up.
+  bool all_talking = true;
+  for (std::size_t j = 0; j < axes_count_; ++j)
+    all_talking = all_talking && feedback_[j].received > 0;
+  if (!all_talking && now - last_nmt_ >= 0.1) {
+    (void)bus_.send(co::encode(co::Nmt{co::NmtCommand::start, std::nullopt}));
+    last_nmt_ = now;
+  }
+  bool all = true;
+  for (std::size_t j = 0; j < axes_count_; ++j) {
+    const auto st = ds::state_from_statusword(feedback_[j].statusword);
+    const bool enabled = feedback_[j].received > 0 && st == ds::State::operation_enabled;
+    all = all && enabled;
+    controlword_[j] = drive_[j].toward_operation_enabled(feedback_[j].statusword,
+                                                         ds::DriveMaster::FaultPolicy::reset);
+  }
+  if (all) {
+    running_ = true;
+    // The heartbeat consumer starts now for a node not heard yet (its producer may only start
+    // with NMT start).
+    for (std::size_t j = 0; j < axes_count_; ++j) {
+      if (!heartbeat_seen_[j]) last_heartbeat_[j] = now;
+    }
+    return BringUp::done;
+  }
+  const double zero[kMaxAxes] = {};
+  send_commands(zero);
+  send_sync();
+  return BringUp::pending;
+}
+
+void CanMaster::recover(double now, double timeout) noexcept {
+  fault_ = {};
+  for (std::size_t j = 0; j < axes_count_; ++j) {
+    // Only what arrives from now on counts: a drive that was restarted must answer afresh.
+    feedback_[j] = {};
+    heartbeat_seen_[j] = false;
+    drive_[j] = {};
+  }
+  begin_bring_up(now, timeout);
 }
 
 void CanMaster::home(double now) {

@@ -75,6 +75,9 @@ std::optional<std::string> event_status(const daemon::Event& e, const daemon::Da
       return "learning is late for trial " + trial + ": the axes wait at home";
     case T::trial_rejected:
       return "trial " + trial + " had too many missing or rejected samples: not learned from";
+    case T::fault_cleared:
+      return std::string("fault reset by command (") + daemon::to_string(e.reason) +
+             "): bringing the drives up again, trial " + trial + " runs again";
     default:
       // realtime (logged, and the journal shows it) and event types added later.
       return std::nullopt;

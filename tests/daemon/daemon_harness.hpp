@@ -45,14 +45,7 @@ class Harness {
   Harness(const daemon::DaemonConfig& cfg, const persistence::LearningState* restored,
           daemon::LoopHooks hooks = {}, bool record_frames = true)
       : bus_(4096), master_ep_(bus_.connect()), sim_ep_(bus_.connect()), spy_ep_(bus_.connect()) {
-    drive::DriveSimConfig sc = cfg.bus.simulation;
-    sc.first_trial = static_cast<int>(restored != nullptr ? restored->next_trial : 0);
-    sim_ = std::make_unique<drive::DriveSimulator>(sc);
-    sim_thread_ = std::thread([this, prio = cfg.realtime.priority] {
-      // The drives answer each SYNC at once on a real bus: just below the loop's priority.
-      if (prio > 1) runtime::apply_realtime({prio - 1, -1, false});
-      sim_->run(*sim_ep_, stop_);
-    });
+    restart_drives(cfg, static_cast<int>(restored != nullptr ? restored->next_trial : 0));
     spy_thread_ = std::thread([this, record_frames] {
       can::Frame f;
       while (!stop_) {
@@ -68,10 +61,35 @@ class Harness {
     ctl_->request_stop();
     ctl_->join();
     stop_ = true;
-    sim_thread_.join();
+    kill_drives();
     spy_thread_.join();
   }
   daemon::Controller& ctl() { return *ctl_; }
+
+  /// The drives' process dies: nothing more from them (heartbeat, TPDO), as after a kill -9.
+  void kill_drives() {
+    sim_stop_ = true;
+    if (sim_thread_.joinable()) sim_thread_.join();
+  }
+  /// A new drive process (fresh nodes: boot-up, pre-operational), starting at `first_trial`.
+  void restart_drives(const daemon::DaemonConfig& cfg, int first_trial) {
+    kill_drives();
+    sim_stop_ = false;
+    drive::DriveSimConfig sc = cfg.bus.simulation;
+    sc.first_trial = first_trial;
+    sim_ = std::make_unique<drive::DriveSimulator>(sc);
+    sim_ep_ = bus_.connect();  // as a new process opens a new socket: nothing stale queued
+    sim_thread_ = std::thread([this, prio = cfg.realtime.priority] {
+      // The drives answer each SYNC at once on a real bus: just below the loop's priority.
+      if (prio > 1) runtime::apply_realtime({prio - 1, -1, false});
+      sim_->run(*sim_ep_, sim_stop_);
+    });
+  }
+  /// A frame from a third node, e.g. an error frame (the bus reports bus-off to every endpoint).
+  void inject(const can::Frame& f) { (void)spy_ep_->send(f); }
+  /// false: wait() leaves a Fault alone (for reset-fault), instead of stopping as akf-ilcd's
+  /// on_fault: exit does.
+  void stop_on_fault(bool v) { stop_on_fault_ = v; }
 
   /// Runs until done() or the timeout; collects the reports.
   std::vector<daemon::TrialReport> run(double timeout_s = 60.0) {
@@ -82,7 +100,8 @@ class Harness {
     const auto t0 = std::chrono::steady_clock::now();
     while (!ctl_->done() &&
            std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(timeout_s)) {
-      if (ctl_->state() == daemon::Lifecycle::fault) ctl_->request_stop();  // as akf-ilcd does
+      if (stop_on_fault_ && ctl_->state() == daemon::Lifecycle::fault)
+        ctl_->request_stop();  // as akf-ilcd does with on_fault: exit
       drain();
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
@@ -109,6 +128,8 @@ class Harness {
   std::unique_ptr<can::InMemoryEndpoint> master_ep_, sim_ep_, spy_ep_;
   std::unique_ptr<drive::DriveSimulator> sim_;
   std::atomic<bool> stop_{false};
+  std::atomic<bool> sim_stop_{false};
+  bool stop_on_fault_ = true;
   std::thread sim_thread_, spy_thread_;
   std::mutex m_;
   std::vector<can::Frame> frames_;

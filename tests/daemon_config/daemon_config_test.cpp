@@ -132,6 +132,8 @@ TEST(ShippedConfig, DefaultSpellsOutTheBuiltInDefaults) {
   EXPECT_EQ(shipped.trial.trials, minimal.trial.trials);
   EXPECT_EQ(shipped.trial.max_bad_fraction, minimal.trial.max_bad_fraction);
   EXPECT_EQ(shipped.trial.learning_timeout, minimal.trial.learning_timeout);
+  EXPECT_EQ(shipped.trial.on_fault, minimal.trial.on_fault);
+  EXPECT_EQ(minimal.trial.on_fault, TrialConfig::OnFault::exit);
   EXPECT_EQ(shipped.bus.heartbeat_timeout, minimal.bus.heartbeat_timeout);
   EXPECT_EQ(shipped.bus.bring_up_timeout, minimal.bus.bring_up_timeout);
   EXPECT_EQ(shipped.bus.simulation.heartbeat_period, minimal.bus.simulation.heartbeat_period);
@@ -200,6 +202,9 @@ TEST(ShippedConfig, HardwareExampleLoads) {
   EXPECT_EQ(c.trial.trials, 0);
   EXPECT_EQ(c.state_dir, "/var/lib/akf-ilc");
   EXPECT_TRUE(c.bus.simulation.axes.empty());
+  // A service waits in Fault for an operator's reset-fault rather than exiting.
+  EXPECT_EQ(c.trial.on_fault, TrialConfig::OnFault::wait);
+  EXPECT_TRUE(c.dds.enabled);
 }
 
 // --- defaults and resolution -----------------------------------------------------------------
@@ -539,6 +544,10 @@ std::vector<BrokenCase> broken_cases() {
       {"empty_state_dir", "state_dir: ''\n", "state_dir"},
       {"machine_id_spaces", "machine_id: 'gantry one'\n", "machine_id"},
       {"when_done_bad", "trial: {when_done: stay}\n", "trial.when_done"},
+      {"on_fault_bad", "trial: {on_fault: retry}\n", "trial.on_fault"},
+      // waiting in Fault with no way to send reset-fault
+      {"on_fault_wait_without_dds", "trial: {on_fault: wait}\ndds: {enabled: false}\n",
+       "trial.on_fault"},
       // dds
       {"dds_domain_negative", "dds: {domain_id: -1}\n", "dds.domain_id"},
       {"dds_domain_too_big", "dds: {domain_id: 233}\n", "dds.domain_id"},

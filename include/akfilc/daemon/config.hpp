@@ -58,6 +58,9 @@ struct TrialConfig {
   /// false: after bring-up the drives wait enabled at home (Idle) for a start command; a service
   /// must not set a machine in motion because it (re)started.
   bool autostart = true;
+  /// In Fault (drives quick-stopped and disabled): exit (status 3; a service manager restarts
+  /// the daemon) or wait for an operator's reset-fault or stop over DDS (needs dds.enabled).
+  enum class OnFault { exit, wait } on_fault = OnFault::exit;
 };
 
 struct LearningConfig {

@@ -22,7 +22,9 @@
 //
 // Lifecycle: Init -> Connecting (NMT, drives to Operation enabled) -> Idle -> Homing ->
 // Running(i) -> Learning -> Homing -> ... -> Finished, and Fault from anywhere (quick stop,
-// disable, the trial is not learned from; the learned state stays as persisted).
+// disable, the trial is not learned from; the learned state stays as persisted). From Fault, an
+// operator's reset-fault (once the cause is gone) goes back to Connecting: the drives' faults are
+// reset, they are brought up again, and the interrupted trial runs again from its start.
 
 #include <array>
 #include <atomic>
@@ -72,6 +74,7 @@ enum class FaultReason : std::uint8_t {
   bus_off,
   boot_up,
   divergence,
+  error_passive,
 };
 const char* to_string(FaultReason r) noexcept;
 
@@ -83,7 +86,8 @@ struct Event {
     realtime,
     learning_late,
     trial_rejected,
-    learning_reset
+    learning_reset,
+    fault_cleared,  ///< reset by command: `reason` is the fault that was cleared
   } type = Type::state;
   Lifecycle state = Lifecycle::init;
   FaultReason reason = FaultReason::none;
@@ -155,6 +159,11 @@ class Controller {
   /// Forget what was learned: back to the nominal models and u_0 = 0 at trial 0, the old state
   /// file kept aside; only at home. Afterwards the daemon waits (Idle) for a start command.
   CommandResult request_reset_learning();
+  /// In Fault: clear it and bring the drives up again, then go on with the plan from the trial
+  /// that was interrupted (it runs again from its start; a pause given before holds at home).
+  /// Refused while the cause is still there (the bus bus-off or error-passive) and after a
+  /// divergence (the learner has stopped: restart the daemon).
+  CommandResult request_reset_fault();
   /// The trial before which the run ends (-1: until stopped).
   std::int64_t trials_planned() const noexcept {
     return trial_limit_.load(std::memory_order_acquire);
@@ -210,7 +219,15 @@ class Controller {
     std::uint64_t overruns = 0;
     std::vector<AxisSlot> axes;
   };
-  enum class Phase : std::uint8_t { wait_input, homing, running, resetting, fault, stopping };
+  enum class Phase : std::uint8_t {
+    connecting,
+    wait_input,
+    homing,
+    running,
+    resetting,
+    fault,
+    stopping
+  };
 
   void loop_main();
   void learner_main();
@@ -223,6 +240,8 @@ class Controller {
                                  std::vector<std::vector<double>>& filter_good,
                                  std::vector<std::array<double, 2>>& sf_good);
   void enter_fault(FaultReason r, int axis, std::uint16_t code, double value);
+  void connecting_tick(std::int64_t now_ns);
+  void recover_from_fault(std::int64_t now_ns);
   void set_state(Lifecycle s, std::int64_t trial) noexcept;
   persistence::LearningState learned_state_for(std::int64_t next_trial) const;
 
@@ -241,7 +260,8 @@ class Controller {
   std::counting_semaphore<4> handed_{0};
 
   // loop-thread state
-  Phase phase_ = Phase::wait_input;
+  Phase phase_ = Phase::connecting;
+  Phase after_connecting_ = Phase::wait_input;  // where a (re)connection goes on
   std::int64_t trial_ = 0;
   int k_ = 0;
   std::int64_t wait_since_ns_ = 0;
@@ -264,6 +284,7 @@ class Controller {
   std::atomic<bool> hold_{false};  // wait for a start command (after a reset of learning)
   std::atomic<bool> reset_requested_{false};
   std::atomic<bool> reset_done_{false};
+  std::atomic<bool> fault_reset_requested_{false};
   runtime::LoopStats stats_;
   runtime::SpscRing<Event, 256> events_;
 

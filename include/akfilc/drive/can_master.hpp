@@ -47,7 +47,15 @@ struct AxisFeedback {
   std::uint64_t received = 0;  ///< TPDO1 frames so far
 };
 
-enum class MasterFault : std::uint8_t { none, heartbeat_lost, emcy, drive_fault, bus_off, boot_up };
+enum class MasterFault : std::uint8_t {
+  none,
+  heartbeat_lost,
+  emcy,
+  drive_fault,
+  bus_off,
+  error_passive,  ///< the controller's error counters passed 127: the bus is failing
+  boot_up,
+};
 std::string_view to_string(MasterFault f) noexcept;
 
 /// Why the master stopped: which fault, which axis, and the EMCY error code if any.
@@ -65,10 +73,22 @@ class CanMaster {
   std::size_t axes() const { return axes_count_; }
   const MasterAxisConfig& axis_config(std::size_t axis) const { return config_.axes[axis]; }
 
-  // ---- set-up (may wait) ----
+  // ---- set-up ----
   /// NMT start, then drive every axis to Operation enabled, pumping SYNC every `period` s until
-  /// all report it or `timeout` s pass. Returns false on timeout or fault (see fault()).
+  /// all report it or `timeout` s pass. Returns false on timeout or fault (see fault()). Waits:
+  /// for tools and tests; the loop uses begin_bring_up() and bring_up_step() instead.
   bool bring_up(double period, double timeout);
+
+  enum class BringUp : std::uint8_t { pending, done, failed };
+  /// The same bring-up one step per loop tick, never waiting (real-time safe): begin, then after
+  /// each poll() call bring_up_step() until it is done (every axis in Operation enabled) or failed
+  /// (a fault, see fault(), or `timeout` s passed).
+  void begin_bring_up(double now, double timeout) noexcept;
+  BringUp bring_up_step(double now) noexcept;
+  /// After a fault: forget it and the drives' last feedback, and begin a new bring-up (which
+  /// resets drive faults with the controlword's fault-reset edge and NMT-starts a node that
+  /// rebooted). The caller makes sure that the cause is gone (e.g. the bus is no longer bus-off).
+  void recover(double now, double timeout) noexcept;
   /// Send the homing edge to every axis (the drives start their next trial); the next SYNC
   /// reports y(0).
   void home(double now);
@@ -120,6 +140,9 @@ class CanMaster {
   std::uint64_t late_ = 0;
   std::uint8_t sync_counter_ = 0;  // of the last SYNC sent, 1..240
   bool running_ = false;           // after bring_up: drive faults and boot-ups are faults
+  double bring_up_start_ = 0.0;
+  double bring_up_timeout_ = 0.0;
+  double last_nmt_ = -1.0;
 };
 
 }  // namespace akfilc::drive
