@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <random>
 #include <signal.h>
 #include <string>
@@ -334,5 +335,77 @@ TEST(DaemonProcess, ARefusedStateExitsTwoUntouchedAndResetLearningKeepsItAside) 
     ASSERT_EQ(b.status, LoadStatus::loaded) << b.message;
     EXPECT_EQ(b.state.next_trial, 1);
     EXPECT_EQ(status_name(persistence::load_state(state, hash_of(cfg_a)).status), "refused");
+  }
+}
+
+// Issue 6, bad input: a state file that is truncated, has a flipped bit, or was written by a newer
+// version. The real daemon refuses each (exit 2, the file and the reason named, no trial run), the
+// file is left as it was, and only --reset-learning starts afresh, keeping the damaged file aside.
+TEST(DaemonProcess, DamagedStateFilesAreRefusedKeptAndOnlyResetLearningStartsAfresh) {
+  struct Damage {
+    const char* name;
+    const char* reason;  // in the refusal message
+    std::function<std::vector<std::uint8_t>(std::vector<std::uint8_t>)> apply;
+  };
+  const std::vector<Damage> damages = {
+      {"truncated", "truncated",
+       [](std::vector<std::uint8_t> b) {
+         b.resize(b.size() / 2);
+         return b;
+       }},
+      {"bit-flipped", "checksum",
+       [](std::vector<std::uint8_t> b) {
+         b[b.size() / 2] ^= 0x10;
+         return b;
+       }},
+      {"newer-version", "newer",
+       [](std::vector<std::uint8_t> b) {
+         persistence::LearningState s;
+         std::string error;
+         if (!persistence::parse_state(b.data(), b.size(), s, error)) return b;
+         s.format_version = persistence::kStateFormatVersion + 1;
+         return persistence::serialize_state(s);
+       }},
+  };
+  for (const auto& dmg : damages) {
+    SCOPED_TRACE(dmg.name);
+    const std::string dir = test::fresh_dir(std::string("damaged-") + dmg.name);
+    const std::string state = dir + "/state";
+    const std::string file = persistence::state_path(state);
+    const std::string cfg = test::fast_default_config(dir, state, 1);
+    {
+      Process d({kDaemon, cfg}, dir + "/first.out", dir + "/first.err");
+      const auto st = d.wait(60.0);
+      ASSERT_TRUE(st.exited && st.code == 0) << test::describe(st) << "\n" << d.err();
+    }
+    const std::string good = test::slurp(file);
+    const std::vector<std::uint8_t> damaged =
+        dmg.apply(std::vector<std::uint8_t>(good.begin(), good.end()));
+    test::write_text(file, std::string(damaged.begin(), damaged.end()));
+    const std::string bad = test::slurp(file);
+    ASSERT_NE(bad, good);
+    {
+      Process d({kDaemon, cfg}, dir + "/refused.out", dir + "/refused.err");
+      const auto st = d.wait(20.0);
+      const std::string err = d.err();
+      EXPECT_TRUE(st.exited && st.code == 2) << test::describe(st) << "\n" << err;
+      EXPECT_NE(err.find(file), std::string::npos) << err;
+      EXPECT_NE(err.find(dmg.reason), std::string::npos) << err;
+      EXPECT_NE(err.find("--reset-learning"), std::string::npos) << err;
+      EXPECT_TRUE(test::trial_lines(err).empty()) << "no trial on a refused state\n" << err;
+      EXPECT_EQ(test::slurp(file), bad) << "the refused file was modified";
+    }
+    {
+      Process d({kDaemon, cfg, "--reset-learning"}, dir + "/fresh.out", dir + "/fresh.err");
+      const auto st = d.wait(60.0);
+      const std::string err = d.err();
+      ASSERT_TRUE(st.exited && st.code == 0) << test::describe(st) << "\n" << err;
+      const auto lines = test::trial_lines(err);
+      ASSERT_EQ(lines.size(), 1U) << err;
+      EXPECT_EQ(lines[0].trial, 0) << "--reset-learning starts at trial 0";
+      const auto aside = test::files_containing(state, ".reset-");
+      ASSERT_EQ(aside.size(), 1U);
+      EXPECT_EQ(test::slurp(aside[0]), bad) << "the damaged file is kept aside as it was";
+    }
   }
 }
