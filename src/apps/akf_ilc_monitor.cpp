@@ -176,6 +176,16 @@ std::string window_text(const akfilc_dds_LoopWindow& w) {
   return o.str();
 }
 
+std::string service_text(const akfilc_dds_ServiceCounters& c) {
+  std::ostringstream o;
+  o << "commands " << c.commands << " (accepted " << c.accepted << ", invalid "
+    << c.rejected_invalid << ", refused " << c.rejected_refused << ", rate-limited "
+    << c.rate_limited << ", duplicates " << c.duplicates << "), other machines' " << c.ignored
+    << "  samples written " << c.samples_written << ", dropped " << c.samples_dropped
+    << ", write errors " << c.write_errors;
+  return o.str();
+}
+
 struct Options {
   int domain = 0;
   std::string dds_config;
@@ -515,7 +525,8 @@ class Monitor {
       out(dds::to_json(s, rx));
     } else if (!live_) {
       out(clock_text(rx) + " " + s.machine_id + " loop since start: " + window_text(s.since_start) +
-          " | trial " + std::to_string(s.trial) + ": " + window_text(s.last_trial));
+          " | trial " + std::to_string(s.trial) + ": " + window_text(s.last_trial) + " | DDS " +
+          service_text(s.service));
     }
   }
 
@@ -573,7 +584,8 @@ class Monitor {
       }
       if (m.loop) {
         o << "  loop since start:  " << window_text(m.loop->since_start) << "\n"
-          << "  loop trial " << m.loop->trial << ":  " << window_text(m.loop->last_trial) << "\n";
+          << "  loop trial " << m.loop->trial << ":  " << window_text(m.loop->last_trial) << "\n"
+          << "  DDS " << service_text(m.loop->service) << "\n";
       }
       if (m.reply) {
         o << "  last command " << m.reply->request_id << ": "

@@ -21,7 +21,11 @@ Participant::Participant(int domain_id, const std::string& config_file) {
     xml << in.rdbuf();
     // The domain must exist before the participant, else Cyclone creates it with its defaults.
     domain_ = dds_create_domain(id, xml.str().c_str());
-    if (domain_ < 0) {
+    if (domain_ == DDS_RETCODE_PRECONDITION_NOT_MET) {
+      // The domain exists in this process already (another Participant made it): join it as it
+      // is configured; it is deleted with the last participant of its creator.
+      domain_ = 0;
+    } else if (domain_ < 0) {
       throw DdsError("DDS domain " + std::to_string(domain_id) + " from " + config_file + ": " +
                      dds_strretcode(domain_));
     }

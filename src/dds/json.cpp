@@ -56,6 +56,21 @@ Json window(const akfilc_dds_LoopWindow& w) {
   return j;
 }
 
+Json service(const akfilc_dds_ServiceCounters& c) {
+  Json j;
+  j["commands"] = c.commands;
+  j["accepted"] = c.accepted;
+  j["rejected_invalid"] = c.rejected_invalid;
+  j["rejected_refused"] = c.rejected_refused;
+  j["rate_limited"] = c.rate_limited;
+  j["duplicates"] = c.duplicates;
+  j["ignored"] = c.ignored;
+  j["samples_written"] = c.samples_written;
+  j["samples_dropped"] = c.samples_dropped;
+  j["write_errors"] = c.write_errors;
+  return j;
+}
+
 }  // namespace
 
 std::string to_json(const akfilc_dds_ControllerState& s, std::int64_t received_ns) {
@@ -105,6 +120,7 @@ std::string to_json(const akfilc_dds_LoopStats& s, std::int64_t received_ns) {
   j["since_start"] = window(s.since_start);
   j["last_trial"] = window(s.last_trial);
   j["stamp_ns"] = s.stamp_ns;
+  j["service"] = service(s.service);
   return line(j);
 }
 

@@ -21,10 +21,18 @@ using Clock = std::chrono::steady_clock;
 using Bins = runtime::LatencyHistogram::Bins;
 
 constexpr std::size_t kQueueMax = 256;
-constexpr std::size_t kRepliesRemembered = 64;
-constexpr double kCommandsPerSecond = 20.0;  // token bucket: a flood is refused, not queued
+constexpr std::size_t kRepliesRemembered = 256;
+// A token bucket per DDS writer: a flood is refused, not queued, and one flooding client does not
+// use up the operators' commands (each akf-ilc-ctl is a writer of its own).
+constexpr double kCommandsPerSecond = 20.0;
 constexpr double kCommandBurst = 20.0;
+constexpr std::size_t kWritersRemembered = 64;  // beyond: the least recently heard is forgotten
 constexpr std::size_t kMaxRequestId = 128;
+constexpr std::int64_t kMaxStartTrials = 100000000;  // as daemon::Controller::request_start
+// Commands handled per round of the DDS thread, before the queued samples and the statistics get
+// their turn: a flood must not hold back the status of the trials.
+constexpr int kCommandsPerRound = 64;
+constexpr int kLogLinesPerSecond = 5;  // rejected commands and failed writes; the rest counted
 
 akfilc_dds_Lifecycle to_dds(daemon::Lifecycle s) noexcept {
   switch (s) {
@@ -120,10 +128,80 @@ void set_seq(Seq& seq, const double* data, std::size_t n, bool bounded_16) {
 
 bool valid_request_id(const char* s) {
   if (s == nullptr || *s == '\0') return false;
-  const std::size_t n = std::strlen(s);
+  const std::size_t n = strnlen(s, kMaxRequestId + 1);
   if (n > kMaxRequestId) return false;
   return std::all_of(s, s + n, [](char c) { return c >= 0x20 && c < 0x7f; });
 }
+
+/// Why a command is malformed, or nullptr if it is well formed (what the controller then makes
+/// of it is the controller's business).
+const char* malformed(const akfilc_dds_Command& c) {
+  if (!valid_request_id(c.request_id)) return "request_id must be 1..128 printable characters";
+  switch (c.kind) {
+    case akfilc_dds_START:
+      if (c.trials < 1 || c.trials > kMaxStartTrials)
+        return "start needs a number of trials in 1..100000000";
+      return nullptr;
+    case akfilc_dds_PAUSE:
+    case akfilc_dds_RESUME:
+    case akfilc_dds_STOP:
+    case akfilc_dds_RESET_LEARNING:
+    case akfilc_dds_RESET_FAULT:
+      return nullptr;
+  }
+  // Cyclone's own (de)serialiser refuses an enum beyond the IDL's, so this is for a peer whose
+  // library does not.
+  return "unknown command kind";
+}
+
+/// A remote peer's text for the log: at most `max` bytes, control characters as '?', so that a
+/// sender cannot forge log lines or fill the journal.
+std::string loggable(const char* s, std::size_t max = 64) {
+  if (s == nullptr) return {};
+  const std::size_t n = strnlen(s, max + 1);
+  std::string out(s, std::min(n, max));
+  for (char& c : out) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+  }
+  if (n > max) out += "...";
+  return out;
+}
+
+/// At most kLogLinesPerSecond lines a second; how many were left out is said in one line once
+/// the second is over (roll() is called on every round of the DDS thread).
+class LogThrottle {
+ public:
+  explicit LogThrottle(std::string what) : what_(std::move(what)) {}
+  /// What is left out, for the summary line, e.g. "rejected commands from 'x'".
+  void describe(std::string what) { what_ = std::move(what); }
+  bool allow() {
+    roll();
+    if (lines_ < kLogLinesPerSecond) {
+      ++lines_;
+      return true;
+    }
+    ++suppressed_;
+    return false;
+  }
+  /// `force`: say what was left out now (the throttle is about to go).
+  void roll(bool force = false) {
+    const auto now = Clock::now();
+    if (!force && now - start_ < std::chrono::seconds(1)) return;
+    if (suppressed_ > 0) {
+      spdlog::warn("... and {} more {} in {:.1f} s, not logged (counted on akfilc/loop_stats)",
+                   suppressed_, what_, std::chrono::duration<double>(now - start_).count());
+    }
+    start_ = now;
+    lines_ = 0;
+    suppressed_ = 0;
+  }
+
+ private:
+  std::string what_;
+  Clock::time_point start_ = Clock::now();
+  int lines_ = 0;
+  std::uint64_t suppressed_ = 0;
+};
 
 }  // namespace
 
@@ -199,6 +277,8 @@ struct StatusService::Impl {
       dds_waitset_wait(waitset, triggered, 2, std::max<std::int64_t>(wait_ns, 0));
       dds_set_guardcondition(wake, false);
       take_commands();
+      for (auto& [handle, w] : writers) w.log.roll();
+      write_errors_logged.roll();
       std::deque<Item> items;
       bool stop = false;
       {
@@ -215,18 +295,29 @@ struct StatusService::Impl {
       }
       if (stop) break;
     }
-    // Let reliable readers have the final state before the participant goes.
+    // The final statistics and counters; let reliable readers have them and the final state
+    // before the participant goes (a reader that does not acknowledge costs these timeouts).
+    write_loop_stats(last_trial_index);
+    for (auto& [handle, w] : writers) w.log.roll(true);
+    write_errors_logged.roll(true);
     dds_wait_for_acks(w_state, DDS_MSECS(300));
     dds_wait_for_acks(w_status, DDS_MSECS(100));
+    dds_wait_for_acks(w_loop, DDS_MSECS(100));
+  }
+
+  void count(std::uint64_t ServiceCounters::*field) {
+    std::lock_guard<std::mutex> lock(mutex);
+    ++(counters.*field);
   }
 
   void count_written(dds_return_t rc, const char* what) {
     if (rc < 0) {
-      spdlog::warn("DDS write of {} failed: {}", what, dds_strretcode(rc));
+      count(&ServiceCounters::write_errors);
+      if (write_errors_logged.allow())
+        spdlog::warn("DDS write of {} failed: {}", what, dds_strretcode(rc));
       return;
     }
-    std::lock_guard<std::mutex> lock(mutex);
-    ++counters.written;
+    count(&ServiceCounters::written);
   }
 
   void write_state(const StateSnapshot& s) {
@@ -308,12 +399,28 @@ struct StatusService::Impl {
       m.last_trial = last_window;  // the window of the last completed trial, unchanged
     }
     m.stamp_ns = runtime::realtime_ns();
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      m.service.commands = counters.commands;
+      m.service.accepted = counters.accepted;
+      m.service.rejected_invalid = counters.rejected_invalid;
+      m.service.rejected_refused = counters.rejected_refused;
+      m.service.rate_limited = counters.rate_limited;
+      m.service.duplicates = counters.duplicates;
+      m.service.ignored = counters.ignored;
+      m.service.samples_written = counters.written;
+      m.service.samples_dropped = counters.dropped;
+      m.service.write_errors = counters.write_errors;
+    }
     count_written(dds_write(w_loop, &m), "the loop statistics");
     akfilc_dds_LoopStats_free(&m, DDS_FREE_CONTENTS);
   }
 
+  /// How a command ended, for the counters.
+  enum class Outcome { accepted, invalid, refused, rate_limited, duplicate };
+
   void reply(const std::string& request_id, bool accepted, const std::string& reason,
-             bool remember) {
+             Outcome outcome, bool remember) {
     akfilc_dds_CommandReply m{};
     m.machine_id = dds::dup(cfg.machine_id);
     m.request_id = dds::dup(request_id);
@@ -322,11 +429,32 @@ struct StatusService::Impl {
     // The state as last published, i.e. what the operator saw when the command was decided.
     m.state = published_state;
     count_written(dds_write(w_reply, &m), "a command reply");
+    // Each request id is an instance: unregistered at once, so that neither this writer nor any
+    // reader (a monitor running for months) keeps one per command ever answered. The reply is
+    // delivered before the unregistration (one writer, reliable, in order); a duplicate's reply
+    // registers it again.
+    dds_unregister_instance(w_reply, &m);
     akfilc_dds_CommandReply_free(&m, DDS_FREE_CONTENTS);
     std::lock_guard<std::mutex> lock(mutex);
     ++counters.commands;
-    if (!accepted) ++counters.commands_rejected;
-    if (remember && !request_id.empty()) {
+    switch (outcome) {
+      case Outcome::accepted:
+        ++counters.accepted;
+        break;
+      case Outcome::invalid:
+        ++counters.rejected_invalid;
+        break;
+      case Outcome::refused:
+        ++counters.rejected_refused;
+        break;
+      case Outcome::rate_limited:
+        ++counters.rate_limited;
+        break;
+      case Outcome::duplicate:
+        ++counters.duplicates;
+        break;
+    }
+    if (remember) {
       replies[request_id] = {accepted, reason};
       order.push_back(request_id);
       if (order.size() > kRepliesRemembered) {
@@ -336,14 +464,46 @@ struct StatusService::Impl {
     }
   }
 
-  bool take_token() {
+  /// What is kept per remote command writer: its token bucket and its share of the log.
+  struct Writer {
+    double tokens = kCommandBurst;
+    Clock::time_point last;
+    LogThrottle log{"rejected commands"};
+    std::string sender;  ///< the last sender name it gave (as logged)
+  };
+
+  Writer& writer_state(dds_instance_handle_t handle, const std::string& sender) {
+    auto it = writers.find(handle);
+    if (it == writers.end()) {
+      if (writers.size() >= kWritersRemembered) {
+        // Forget the writer heard least recently (gone, or idle long enough to have a full
+        // bucket again anyway).
+        const auto oldest = std::min_element(
+            writers.begin(), writers.end(),
+            [](const auto& a, const auto& b) { return a.second.last < b.second.last; });
+        oldest->second.log.roll(true);
+        writers.erase(oldest);
+      }
+      it = writers.emplace(handle, Writer{}).first;
+      it->second.last = Clock::now();
+    }
+    Writer& w = it->second;
+    if (w.sender != sender) {
+      w.sender = sender;
+      w.log.describe("rejected commands from '" + sender + "'");
+    }
+    return w;
+  }
+
+  /// A token of the writer's bucket, if it has one left.
+  static bool take_token(Writer& w) {
     const auto now = Clock::now();
-    tokens = std::min(
-        kCommandBurst,
-        tokens + kCommandsPerSecond * std::chrono::duration<double>(now - last_token).count());
-    last_token = now;
-    if (tokens < 1.0) return false;
-    tokens -= 1.0;
+    w.tokens =
+        std::min(kCommandBurst, w.tokens + kCommandsPerSecond *
+                                               std::chrono::duration<double>(now - w.last).count());
+    w.last = now;
+    if (w.tokens < 1.0) return false;
+    w.tokens -= 1.0;
     return true;
   }
 
@@ -351,28 +511,37 @@ struct StatusService::Impl {
     constexpr int kMax = 16;
     void* samples[kMax] = {};
     dds_sample_info_t infos[kMax];
-    while (true) {
+    // At most kCommandsPerRound: the read condition stays triggered while more are waiting, so
+    // the next round comes at once, after the queue has been written.
+    for (int taken = 0; taken < kCommandsPerRound;) {
       const dds_return_t n = dds_take(r_command, samples, infos, kMax, kMax);
       if (n <= 0) break;
       for (int i = 0; i < n; ++i) {
         if (!infos[i].valid_data) continue;
-        handle(*static_cast<const akfilc_dds_Command*>(samples[i]));
+        handle(*static_cast<const akfilc_dds_Command*>(samples[i]), infos[i].publication_handle);
       }
       dds_return_loan(r_command, samples, n);
+      taken += n;
       if (n < kMax) break;
     }
   }
 
-  void handle(const akfilc_dds_Command& c) {
+  void handle(const akfilc_dds_Command& c, dds_instance_handle_t writer) {
     // Another machine's command is none of our business (one domain, many gantries).
-    if (c.machine_id == nullptr || cfg.machine_id != c.machine_id) return;
-    const std::string sender = c.sender != nullptr ? c.sender : "";
-    if (!valid_request_id(c.request_id)) {
-      spdlog::warn("command from '{}' rejected: request id missing, too long or not printable",
-                   sender);
-      reply(
-          c.request_id != nullptr && std::strlen(c.request_id) <= kMaxRequestId ? c.request_id : "",
-          false, "request_id must be 1..128 printable characters", false);
+    if (c.machine_id == nullptr || cfg.machine_id != c.machine_id) {
+      count(&ServiceCounters::ignored);
+      return;
+    }
+    const std::string sender = loggable(c.sender);
+    Writer& w = writer_state(writer, sender);
+    if (const char* why = malformed(c)) {
+      // Answered under its request id when it has a usable one, so that its sender learns why.
+      const std::string id = valid_request_id(c.request_id) ? c.request_id : "";
+      if (w.log.allow()) {
+        spdlog::warn("command from '{}' ({}) rejected as malformed: {}", sender,
+                     loggable(c.request_id), why);
+      }
+      reply(id, false, why, Outcome::invalid, false);
       return;
     }
     const std::string id = c.request_id;
@@ -382,14 +551,18 @@ struct StatusService::Impl {
       if (seen != replies.end()) {
         // A re-sent command (the sender missed our reply): answer the same, act once.
         const auto [accepted, reason] = seen->second;
-        ++counters.duplicates;
         lock.unlock();
-        reply(id, accepted, reason, false);
+        reply(id, accepted, reason, Outcome::duplicate, false);
         return;
       }
     }
-    if (!take_token()) {
-      reply(id, false, "too many commands: at most 20 per second", false);
+    if (!take_token(w)) {
+      if (w.log.allow()) {
+        spdlog::warn("command {} from '{}' ({}) rejected: more than 20 a second from its writer",
+                     dds::to_string(c.kind), sender, id);
+      }
+      reply(id, false, "too many commands: at most 20 per second from one sender",
+            Outcome::rate_limited, false);
       return;
     }
     Command cmd;
@@ -415,17 +588,17 @@ struct StatusService::Impl {
       case akfilc_dds_RESET_FAULT:
         cmd.kind = CommandKind::reset_fault;
         break;
-      default:
-        reply(id, false, "unknown command kind " + std::to_string(static_cast<int>(c.kind)), true);
-        return;
     }
     const daemon::CommandResult res = handler(cmd);
-    spdlog::info("command {}{}{} from '{}' ({}): {}{}", dds::to_string(c.kind),
-                 cmd.kind == CommandKind::start ? " " + std::to_string(cmd.trials) : "",
-                 cmd.kind == CommandKind::start ? " trials" : "", sender, id,
-                 res.accepted ? "accepted" : "REJECTED",
-                 res.reason.empty() ? "" : ": " + res.reason);
-    reply(id, res.accepted, res.reason, true);
+    // Every accepted command is logged; refusals as far as the throttle lets them.
+    if (res.accepted || w.log.allow()) {
+      spdlog::info("command {}{}{} from '{}' ({}): {}{}", dds::to_string(c.kind),
+                   cmd.kind == CommandKind::start ? " " + std::to_string(cmd.trials) : "",
+                   cmd.kind == CommandKind::start ? " trials" : "", sender, id,
+                   res.accepted ? "accepted" : "REJECTED",
+                   res.reason.empty() ? "" : ": " + res.reason);
+    }
+    reply(id, res.accepted, res.reason, res.accepted ? Outcome::accepted : Outcome::refused, true);
   }
 
   const daemon::DaemonConfig& cfg;
@@ -448,8 +621,8 @@ struct StatusService::Impl {
   akfilc_dds_LoopWindow last_window{};
   akfilc_dds_Lifecycle published_state = akfilc_dds_INIT;
   std::int64_t last_trial_index = -1;
-  double tokens = kCommandBurst;
-  Clock::time_point last_token = Clock::now();
+  std::map<dds_instance_handle_t, Writer> writers;  ///< by remote command writer
+  LogThrottle write_errors_logged{"failed DDS writes"};
 
   std::thread thread;
 };

@@ -17,8 +17,8 @@ target_compile_definitions(akfilc_dds_tools_tests PRIVATE
 gtest_discover_tests(akfilc_dds_tools_tests PROPERTIES LABELS dds DISCOVERY_TIMEOUT 60
                      ENVIRONMENT "${_akfilc_ops_env}")
 
-add_executable(akfilc_ops_process_tests ops_process_test.cpp)
-target_link_libraries(akfilc_ops_process_tests PRIVATE akfilc_dds_tools
+add_executable(akfilc_ops_process_tests ops_process_test.cpp dds_abuse_test.cpp)
+target_link_libraries(akfilc_ops_process_tests PRIVATE akfilc_dds_tools akfilc_persistence
                       nlohmann_json::nlohmann_json GTest::gtest_main akfilc_warnings)
 target_compile_definitions(akfilc_ops_process_tests PRIVATE
   AKFILC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -29,4 +29,17 @@ add_dependencies(akfilc_ops_process_tests akf-ilcd akf-ilc-monitor akf-ilc-ctl)
 # Each test starts its own daemon (three threads, one of them SCHED_FIFO at 500 Hz): 60 s is
 # ample for the longest (pause, resume, reset, start: about 10 s alone).
 gtest_discover_tests(akfilc_ops_process_tests PROPERTIES LABELS dds TIMEOUT 60
+                     DISCOVERY_TIMEOUT 60 ENVIRONMENT "${_akfilc_ops_env}")
+
+# The daemon's DDS thread in-process (ops::StatusService with a stand-in controller): counters by
+# reason, per-writer rate limits, the log under a flood.
+add_executable(akfilc_status_service_tests status_service_test.cpp)
+target_link_libraries(akfilc_status_service_tests PRIVATE akfilc_ops spdlog::spdlog
+                      nlohmann_json::nlohmann_json GTest::gtest_main akfilc_warnings)
+target_compile_definitions(akfilc_status_service_tests PRIVATE
+  AKFILC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  AKFILC_DAEMON_PATH="$<TARGET_FILE:akf-ilcd>"
+  AKFILC_MONITOR_PATH="$<TARGET_FILE:akf-ilc-monitor>"
+  AKFILC_CTL_PATH="$<TARGET_FILE:akf-ilc-ctl>")
+gtest_discover_tests(akfilc_status_service_tests PROPERTIES LABELS dds TIMEOUT 60
                      DISCOVERY_TIMEOUT 60 ENVIRONMENT "${_akfilc_ops_env}")

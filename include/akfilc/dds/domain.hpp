@@ -30,7 +30,8 @@ dds_return_t check(dds_return_t rc, const char* what);
 
 /// A participant on `domain_id`. `config_file`: a Cyclone XML configuration (its contents are
 /// passed to dds_create_domain, so CYCLONEDDS_URI is then ignored); empty: Cyclone's defaults,
-/// which honour CYCLONEDDS_URI.
+/// which honour CYCLONEDDS_URI. A second participant of one process on the same domain joins the
+/// domain as the first created it (Cyclone has one configuration per domain and process).
 class Participant {
  public:
   Participant(int domain_id, const std::string& config_file);

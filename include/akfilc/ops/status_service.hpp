@@ -9,6 +9,11 @@
 // atomics. post_* never wait for the network (they queue and wake the thread; a full queue drops
 // the oldest trace first). Commands are answered on akfilc/command_reply with accepted or
 // rejected and why; a command for another machine id is ignored (it is another daemon's).
+// Malformed commands are rejected before anything else; at most 20 commands a second are taken
+// from each DDS writer (so that one flooding client cannot lock the operators' tools out); the
+// log gets every accepted command and at most a few rejections a second from each writer (the
+// rest are counted, see ServiceCounters); a peer's text reaches the log cut short and without
+// control characters.
 
 #include <condition_variable>
 #include <cstdint>
@@ -50,12 +55,24 @@ struct Command {
 /// Runs on the DDS thread: must decide quickly and never block on the loop.
 using CommandHandler = std::function<daemon::CommandResult(const Command&)>;
 
+/// What the DDS thread did since start; published on akfilc/loop_stats (LoopStats.service).
+/// Every command taken for this machine counts once in `commands` and in exactly one of the five
+/// that follow it; a command for another machine id only in `ignored`.
 struct ServiceCounters {
-  std::uint64_t commands = 0;           ///< answered (accepted or rejected)
-  std::uint64_t commands_rejected = 0;  ///< of those, rejected (invalid, refused, rate-limited)
-  std::uint64_t duplicates = 0;         ///< a request id seen before: the old reply re-sent
-  std::uint64_t dropped = 0;            ///< samples dropped because the queue was full
-  std::uint64_t written = 0;            ///< samples written
+  std::uint64_t commands = 0;          ///< for this machine, each answered once
+  std::uint64_t accepted = 0;          ///< the controller accepted it
+  std::uint64_t rejected_invalid = 0;  ///< malformed: request id, kind or start's trial count
+  std::uint64_t rejected_refused = 0;  ///< well formed, refused by the controller in its state
+  std::uint64_t rate_limited = 0;      ///< more than 20 a second from the same DDS writer
+  std::uint64_t duplicates = 0;        ///< a request id answered before: the same reply again
+  std::uint64_t ignored = 0;           ///< for another machine id: not answered
+  std::uint64_t written = 0;           ///< samples written (every topic, replies included)
+  std::uint64_t dropped = 0;           ///< samples dropped because the queue was full
+  std::uint64_t write_errors = 0;      ///< dds_write failed
+
+  std::uint64_t rejected() const noexcept {
+    return rejected_invalid + rejected_refused + rate_limited;
+  }
 };
 
 class StatusService {
@@ -71,6 +88,7 @@ class StatusService {
   void post_state(const StateSnapshot& s);
   /// A completed trial: its status per axis, the loop statistics, and (if dds.traces) its trace.
   void post_trial(const daemon::TrialReport& r, std::vector<daemon::Controller::Trace> traces);
+  /// A snapshot of the counters (any thread; e.g. for the daemon's summary at exit).
   ServiceCounters counters() const;
 
  private:
