@@ -12,22 +12,34 @@ dds_return_t check(dds_return_t rc, const char* what) {
   return rc;
 }
 
-Participant::Participant(int domain_id, const std::string& config_file) {
+Participant::Participant(int domain_id, const std::string& config_file,
+                         const std::string& defaults_xml) {
   const auto id = static_cast<dds_domainid_t>(domain_id);
+  std::string config;
   if (!config_file.empty()) {
     std::ifstream in(config_file);
     if (!in) throw DdsError("cannot read the DDS configuration " + config_file);
     std::ostringstream xml;
     xml << in.rdbuf();
+    config = xml.str();
+  } else if (!defaults_xml.empty()) {
+    // What Cyclone would read by itself, after the defaults.
+    if (const char* uri = std::getenv("CYCLONEDDS_URI"); uri != nullptr) config = uri;
+  }
+  if (!config_file.empty() || !defaults_xml.empty()) {
+    // Cyclone takes a list of fragments, the later overriding the earlier.
+    if (!defaults_xml.empty()) config = defaults_xml + (config.empty() ? "" : "," + config);
     // The domain must exist before the participant, else Cyclone creates it with its defaults.
-    domain_ = dds_create_domain(id, xml.str().c_str());
+    domain_ = dds_create_domain(id, config.c_str());
     if (domain_ == DDS_RETCODE_PRECONDITION_NOT_MET) {
       // The domain exists in this process already (another Participant made it): join it as it
       // is configured; it is deleted with the last participant of its creator.
       domain_ = 0;
     } else if (domain_ < 0) {
-      throw DdsError("DDS domain " + std::to_string(domain_id) + " from " + config_file + ": " +
-                     dds_strretcode(domain_));
+      throw DdsError("DDS domain " + std::to_string(domain_id) + " from " +
+                     (config_file.empty() ? std::string("Cyclone's defaults and CYCLONEDDS_URI")
+                                          : config_file) +
+                     ": " + dds_strretcode(domain_));
     }
   }
   participant_ = dds_create_participant(id, nullptr, nullptr);

@@ -33,6 +33,14 @@ constexpr std::int64_t kMaxStartTrials = 100000000;  // as daemon::Controller::r
 // their turn: a flood must not hold back the status of the trials.
 constexpr int kCommandsPerRound = 64;
 constexpr int kLogLinesPerSecond = 5;  // rejected commands and failed writes; the rest counted
+// At exit the final samples are waited for (run()), at most kFinalAcks in all; after that a
+// reliable writer with samples a reader has not acknowledged lingers WriterLingerDuration, 1 s
+// each by Cyclone's default: a stopped or stuck monitor held the daemon's exit up for 3 s. The
+// daemon's DDS configuration file may set it otherwise.
+constexpr auto kFinalAcks = std::chrono::milliseconds(300);
+constexpr const char* kDdsDefaults =
+    R"(<CycloneDDS><Domain Id="any"><Internal><WriterLingerDuration>100ms</WriterLingerDuration>)"
+    R"(</Internal></Domain></CycloneDDS>)";
 
 akfilc_dds_Lifecycle to_dds(daemon::Lifecycle s) noexcept {
   switch (s) {
@@ -212,7 +220,7 @@ struct StatusService::Impl {
         stats(s),
         handler(std::move(h)),
         version(std::move(v)),
-        participant(config.dds.domain_id, config.dds.config_file) {
+        participant(config.dds.domain_id, config.dds.config_file, kDdsDefaults) {
     const dds_entity_t p = participant.get();
     w_state = dds::create_writer(p, dds::TopicKind::state);
     w_status = dds::create_writer(p, dds::TopicKind::trial_status);
@@ -300,9 +308,12 @@ struct StatusService::Impl {
     write_loop_stats(last_trial_index);
     for (auto& [handle, w] : writers) w.log.roll(true);
     write_errors_logged.roll(true);
-    dds_wait_for_acks(w_state, DDS_MSECS(300));
-    dds_wait_for_acks(w_status, DDS_MSECS(100));
-    dds_wait_for_acks(w_loop, DDS_MSECS(100));
+    const auto deadline = Clock::now() + kFinalAcks;
+    for (const dds_entity_t w : {w_state, w_status, w_loop}) {
+      const auto left =
+          std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - Clock::now());
+      dds_wait_for_acks(w, std::max<dds_duration_t>(left.count(), 0));
+    }
   }
 
   void count(std::uint64_t ServiceCounters::*field) {

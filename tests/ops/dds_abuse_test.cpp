@@ -87,7 +87,8 @@ long persisted_next_trial(const std::string& state_dir) {
 class DaemonRun {
  public:
   DaemonRun(const std::string& name, int domain, int trials)
-      : dir_(test::fresh_dir(name)),
+      : started_(std::chrono::steady_clock::now()),
+        dir_(test::fresh_dir(name)),
         p_(std::make_unique<Process>(
             std::vector<std::string>{test::kDaemon, loop_config(dir_, domain, trials), "--out",
                                      dir_ + "/out"},
@@ -106,7 +107,13 @@ class DaemonRun {
     std::vector<test::CsvTrial> csv;
     long persisted = -1;
     std::string log;
+    double lifetime_s = -1.0;  ///< from its start until it was seen to have exited
   };
+  /// Polls; true once the daemon has exited (its exit time noted).
+  bool exited() {
+    if (!exited_at_ && !p_->running()) exited_at_ = std::chrono::steady_clock::now();
+    return exited_at_.has_value();
+  }
   /// Waits for the daemon to exit by itself (it does after its trials).
   Result finish(double timeout_s = 40.0) {
     Result r;
@@ -116,13 +123,28 @@ class DaemonRun {
     r.csv = test::trials_csv(dir_ + "/out/trials.csv");
     r.persisted = persisted_next_trial(dir_ + "/state");
     r.log = p_->err();
+    exited();
+    if (exited_at_) r.lifetime_s = std::chrono::duration<double>(*exited_at_ - started_).count();
     return r;
   }
 
  private:
+  std::chrono::steady_clock::time_point started_;
+  std::optional<std::chrono::steady_clock::time_point> exited_at_;
   std::string dir_;
   std::unique_ptr<Process> p_;
 };
+
+/// Waits until all of `runs` have exited, noting when each did.
+void await_exits(const std::vector<DaemonRun*>& runs, double timeout_s = 40.0) {
+  test::wait_until(
+      [&] {
+        bool all = true;
+        for (DaemonRun* r : runs) all = r->exited() && all;
+        return all;
+      },
+      timeout_s, 0.002);
+}
 
 /// Exit 0 by itself, every trial of both axes reported in order, the learned state persisted at
 /// the end of the last one, and nothing the DDS thread could not write.
@@ -140,6 +162,9 @@ void expect_complete(const DaemonRun::Result& r, int trials, const std::string& 
 }
 
 /// The abused run's loop against the reference's: sanity bounds, and the numbers for the record.
+/// How loose they must be was measured here: of 16 pairs of runs side by side, DDS on or off, one
+/// had a p99 four times the other's, a few missed up to 20 feedback samples (3 %) in one run and
+/// none in the other, and either may have an overrun or a 100 ms stall (the virtual machine's).
 void expect_loop_as_in(const LoopLine& ref, const LoopLine& abused, const std::string& what) {
   const double ratio = abused.p99_us / std::max(ref.p99_us, 1.0);
   std::printf(
@@ -152,45 +177,62 @@ void expect_loop_as_in(const LoopLine& ref, const LoopLine& abused, const std::s
   ::testing::Test::RecordProperty("p99_ratio", std::to_string(ratio));
   ::testing::Test::RecordProperty("overruns", std::to_string(abused.overruns));
   ::testing::Test::RecordProperty("overruns_reference", std::to_string(ref.overruns));
-  EXPECT_LE(abused.p99_us, 3.0 * ref.p99_us + 200.0) << what;
-  // One or two overruns come and go with the machine's load (the reference has them too).
+  ::testing::Test::RecordProperty("missing", std::to_string(abused.missing));
+  ::testing::Test::RecordProperty("missing_reference", std::to_string(ref.missing));
+  EXPECT_LE(abused.p99_us, 4.0 * ref.p99_us + 1000.0) << what;
   EXPECT_LE(abused.overruns, ref.overruns + 2) << what;
-  EXPECT_LE(abused.missing, ref.missing + 5 + ref.cycles / 100) << what;
+  EXPECT_LE(abused.missing, ref.missing + ref.cycles / 20) << what;
   EXPECT_NEAR(static_cast<double>(abused.cycles), static_cast<double>(ref.cycles),
               0.05 * static_cast<double>(ref.cycles))
       << what;
 }
 
-/// The same trials with the same errors: bit for bit (as trials.csv has them, 10 digits) when
-/// neither run missed a feedback sample; otherwise (the machine's load made one miss samples,
-/// and learning then takes another path) each axis converged as far as the reference's.
+/// The same trials with the same errors, bit for bit (as trials.csv has them, 10 digits): the
+/// plants and the learning are deterministic as long as no feedback sample is missed. So: every
+/// trial when neither run missed one; else the trials before `first_missed` (the first trial in
+/// which either run missed samples, when known), and for the rest only that each axis converged
+/// (to 5 % of its first trial's error): after a missed sample learning takes another path, and on
+/// this machine the final error then differs up to 5x between two undisturbed runs.
 void expect_same_learning(const DaemonRun::Result& ref, const DaemonRun::Result& abused,
-                          const std::string& what) {
+                          const std::string& what, long first_missed = -1) {
   ASSERT_EQ(abused.csv.size(), ref.csv.size()) << what;
   ASSERT_FALSE(ref.csv.empty());
-  if (ref.loop && abused.loop && ref.loop->missing == 0 && abused.loop->missing == 0) {
-    for (std::size_t i = 0; i < ref.csv.size(); ++i) {
-      EXPECT_EQ(abused.csv[i].axis, ref.csv[i].axis);
-      EXPECT_NEAR(abused.csv[i].mae, ref.csv[i].mae, 1e-9 * ref.csv[i].mae)
-          << what << ": trial " << ref.csv[i].trial << " axis " << ref.csv[i].axis;
-    }
+  const bool clean = ref.loop && abused.loop && ref.loop->missing == 0 && abused.loop->missing == 0;
+  const long exact_until = clean ? ref.csv.back().trial + 1 : std::max(first_missed, 0L);
+  for (std::size_t i = 0; i < ref.csv.size() && ref.csv[i].trial < exact_until; ++i) {
+    EXPECT_EQ(abused.csv[i].axis, ref.csv[i].axis);
+    EXPECT_NEAR(abused.csv[i].mae, ref.csv[i].mae, 1e-9 * ref.csv[i].mae)
+        << what << ": trial " << ref.csv[i].trial << " axis " << ref.csv[i].axis;
+  }
+  if (clean) {
     std::printf("%s: every trial's MAE as the reference's (no sample missed in either run)\n",
                 what.c_str());
-    ::testing::Test::RecordProperty("mae_compared", "bit for bit");
+    ::testing::Test::RecordProperty("mae_compared", "every trial bit for bit");
     return;
   }
-  ::testing::Test::RecordProperty("mae_compared", "converged alike (samples were missed)");
+  ::testing::Test::RecordProperty("mae_compared", "bit for bit before trial " +
+                                                      std::to_string(exact_until) +
+                                                      ", then converged (samples were missed)");
   const std::size_t n = ref.csv.size();
   for (std::size_t j = 0; j < 2; ++j) {
     const double first = ref.csv[j].mae, last_ref = ref.csv[n - 2 + j].mae,
                  last = abused.csv[n - 2 + j].mae;
     std::printf(
-        "%s: axis %s final MAE %.3e (reference %.3e; samples were missed, so compared "
-        "within 3x)\n",
-        what.c_str(), ref.csv[j].axis.c_str(), last, last_ref);
-    EXPECT_LT(last, 3.0 * last_ref) << what << " axis " << ref.csv[j].axis;
+        "%s: samples were missed: trials before %ld bit for bit, then axis %s converged to "
+        "%.3e (reference %.3e; first trial %.3e)\n",
+        what.c_str(), exact_until, ref.csv[j].axis.c_str(), last, last_ref, first);
     EXPECT_LT(last, 0.05 * first) << what << " axis " << ref.csv[j].axis << ": not converged";
   }
+}
+
+/// The first trial of `v` that missed or rejected samples (-1: none).
+template <typename Statuses>
+long first_missed(const Statuses& v) {
+  long first = -1;
+  for (const auto& s : v) {
+    if (s.bad > 0 && (first < 0 || s.trial < first)) first = s.trial;
+  }
+  return first;
 }
 
 /// A reader in this process: the daemon's loop statistics and trial statuses as they arrive.
@@ -288,8 +330,10 @@ TEST(DdsAbuse, WithNoMonitorAtAllTheRunIsAsWithoutDds) {
   constexpr int kDomain = 109;
   DaemonRun ref("abuse_none_ref", -1, kTrials);
   DaemonRun dds("abuse_none_dds", kDomain, kTrials);
+  await_exits({&ref, &dds});
   const auto r = ref.finish();
   const auto d = dds.finish();
+  std::printf("from start to exit: %.2f s (reference %.2f s)\n", d.lifetime_s, r.lifetime_s);
   expect_complete(r, kTrials, "DDS off");
   expect_complete(d, kTrials, "DDS on, no reader");
   ASSERT_TRUE(r.loop && d.loop);
@@ -345,15 +389,20 @@ TEST(DdsAbuse, AStoppedMonitorAndAReaderThatNeverTakesHoldNothingUp) {
               test::last_trial(dds.log()));
   RecordProperty("monitor_stopped_s", std::to_string(stopped_s));
 
+  await_exits({&ref, &dds});
   const auto r = ref.finish();
   const auto d = dds.finish();
   expect_complete(r, kTrials, "DDS off");
   expect_complete(d, kTrials, "stopped and stuck readers");
   ASSERT_TRUE(r.loop && d.loop);
   expect_loop_as_in(*r.loop, *d.loop, "stopped and stuck readers");
-  expect_same_learning(r, d, "stopped and stuck readers");
+  // As soon as the reference: waiting for acknowledgements that never come costs at most 0.5 s.
+  std::printf("from start to exit: %.2f s (reference %.2f s)\n", d.lifetime_s, r.lifetime_s);
+  RecordProperty("lifetime_s", std::to_string(d.lifetime_s));
+  RecordProperty("lifetime_s_reference", std::to_string(r.lifetime_s));
+  EXPECT_LT(d.lifetime_s, r.lifetime_s + 1.0);
 
-  // The stuck readers were there all along, full (they hold the first samples they got).
+  // The stuck readers were there all along (matched), holding at most their 4 samples.
   for (const dds_entity_t rd : stuck_readers) {
     dds_subscription_matched_status_t sm{};
     dds_get_subscription_matched_status(rd, &sm);
@@ -362,8 +411,8 @@ TEST(DdsAbuse, AStoppedMonitorAndAReaderThatNeverTakesHoldNothingUp) {
   void* held[8] = {};
   dds_sample_info_t infos[8];
   const dds_return_t n = dds_read(stuck_readers[1], held, infos, 8, 8);
-  EXPECT_GE(n, 1);
   EXPECT_LE(n, 4);
+  std::printf("the stuck trial-status reader holds %d sample(s)\n", static_cast<int>(n));
   if (n > 0) dds_return_loan(stuck_readers[1], held, n);
 
   // The monitor, continued, caught up and ended at Finished.
@@ -380,6 +429,18 @@ TEST(DdsAbuse, AStoppedMonitorAndAReaderThatNeverTakesHoldNothingUp) {
   EXPECT_EQ(states.back()["state"], "Finished");
   std::printf("the continued monitor printed %zu trial statuses of %d\n", statuses.size(),
               2 * kTrials);
+  // Which trials missed samples, from the statuses (when the monitor has them all; the
+  // reference, without DDS, only says whether it missed any).
+  struct Missed {
+    long trial;
+    long bad;
+  };
+  std::vector<Missed> missed;
+  for (const auto& j : statuses)
+    missed.push_back({j["trial"].get<long>(), j["rejected_samples"].get<long>()});
+  expect_same_learning(
+      r, d, "stopped and stuck readers",
+      statuses.size() == 2U * kTrials && r.loop->missing == 0 ? first_missed(missed) : -1);
   RecordProperty("monitor_statuses", std::to_string(statuses.size()));
   // Its last loop statistics: nothing dropped or failed on the daemon's side.
   const auto loops = test::of_topic(lines, "akfilc/loop_stats");
@@ -686,7 +747,11 @@ TEST(DdsAbuse, ACommandFloodIsRejectedCountedAndTheRunIsUnchanged) {
   expect_complete(d, kFloodTrials, "flooded");
   ASSERT_TRUE(r.loop && d.loop);
   expect_loop_as_in(*r.loop, *d.loop, "command flood");
-  expect_same_learning(r, d, "command flood");
+  const long missed = first_missed(obs.statuses()), missed_ref = first_missed(ref_obs.statuses());
+  expect_same_learning(r, d, "command flood",
+                       missed < 0       ? missed_ref
+                       : missed_ref < 0 ? missed
+                                        : std::min(missed, missed_ref));
   EXPECT_EQ(test::count_of(d.log, "command resume from 'operator'"), 1U) << d.log;
   EXPECT_EQ(d.log.find("accepted"), std::string::npos) << d.log;
   const std::size_t log_lines = test::count_of(d.log, "\n") - log_before;

@@ -32,9 +32,11 @@ dds_return_t check(dds_return_t rc, const char* what);
 /// passed to dds_create_domain, so CYCLONEDDS_URI is then ignored); empty: Cyclone's defaults,
 /// which honour CYCLONEDDS_URI. A second participant of one process on the same domain joins the
 /// domain as the first created it (Cyclone has one configuration per domain and process).
+/// `defaults_xml`: a Cyclone XML fragment applied first, so that the file (or CYCLONEDDS_URI) can
+/// override it.
 class Participant {
  public:
-  Participant(int domain_id, const std::string& config_file);
+  Participant(int domain_id, const std::string& config_file, const std::string& defaults_xml = {});
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;

@@ -81,7 +81,9 @@ class StatusService {
   /// the configuration file named when Cyclone refuses), then starts the thread.
   StatusService(const daemon::DaemonConfig& config, const runtime::LoopStats& stats,
                 CommandHandler handler, std::string version);
-  ~StatusService();  ///< writes what is queued, waits briefly for acknowledgements, stops
+  /// Writes what is queued and the final statistics, waits for their acknowledgements (at most
+  /// 0.3 s), stops; writers that a reader has not acknowledged then linger 0.1 s each.
+  ~StatusService();
   StatusService(const StatusService&) = delete;
   StatusService& operator=(const StatusService&) = delete;
 
