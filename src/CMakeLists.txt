@@ -20,6 +20,7 @@ add_library(akfilc_core
   learning/ilc_law.cpp
   learning/diagnostics.cpp
   learning/axis_learner.cpp
+  learning/missing_samples.cpp
 )
 add_library(akfilc::core ALIAS akfilc_core)
 target_include_directories(akfilc_core PUBLIC

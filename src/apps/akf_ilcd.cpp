@@ -479,12 +479,12 @@ int main(int argc, char** argv) {
         "summary: loop {} cycles, wake-up latency p50 {:.0f} us p99 {:.0f} us max {:.0f} us, exec "
         "avg {:.1f} us "
         "max {:.1f} us, overruns {}, missing feedback {}, rejected samples {}, saturations {}, "
-        "ticks waiting for "
-        "learning {}",
+        "ticks waiting for learning {}, frames rejected {}, late replies {}",
         st.cycles.load(), st.wakeup.quantile_us(0.5), st.wakeup.quantile_us(0.99),
         st.wakeup.max_ns() / 1e3, st.exec_sum_ns.load() / cycles / 1e3, st.exec_max_ns.load() / 1e3,
         st.overruns.load(), st.missing_feedback.load(), st.rejected_samples.load(),
-        st.saturations.load(), st.late_inputs.load());
+        st.saturations.load(), st.late_inputs.load(), st.rejected_frames.load(),
+        st.late_replies.load());
     spdlog::info(
         "summary: CPU {:.2f} s in {:.1f} s wall ({:.1f} % of one core, including the simulated "
         "drives)",

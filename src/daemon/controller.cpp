@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include <akfilc/daemon/controller.hpp>
+#include <akfilc/learning/missing_samples.hpp>
 
 namespace akfilc::daemon {
 
@@ -271,6 +272,9 @@ void Controller::loop_main() {
 void Controller::tick(std::int64_t now_ns) {
   const double now_s = static_cast<double>(now_ns) * 1e-9;
   master_.poll(now_s);
+  // The master's own counters (loop thread only), published for the slow side.
+  stats_.rejected_frames.store(master_.rejected_frames(), std::memory_order_relaxed);
+  stats_.late_replies.store(master_.late_replies(), std::memory_order_relaxed);
   // While connecting, a node's heartbeat may not have started yet (the bring-up times it out).
   if (phase_ != Phase::connecting) master_.check_heartbeats(now_s);
   if (stop_requested_.load(std::memory_order_acquire)) {
@@ -691,9 +695,7 @@ void Controller::learner_main() {
       double max_abs = 0.0;
       int n_valid = 0;
       for (int k = 0; k < N_; ++k) {
-        if (a.valid[static_cast<std::size_t>(k) + 1] == 0) {
-          e(k) = 0.0;  // learn only from valid samples
-        } else {
+        if (a.valid[static_cast<std::size_t>(k) + 1] != 0) {
           const double m = std::abs(e_meas(k));
           sum += m;
           sum_sq += m * m;
@@ -701,6 +703,8 @@ void Controller::learner_main() {
           ++n_valid;
         }
       }
+      // Learn only from valid samples, without a notch where one is missing (missing_samples.hpp).
+      bridge_invalid_samples(e, a.valid.data() + 1);
       constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
       rep.mae.push_back(n_valid > 0 ? sum / n_valid : kNaN);
       AxisReport ar;

@@ -1,5 +1,5 @@
 add_executable(akfilc_daemon_tests daemon_test.cpp daemon_commands_test.cpp
-                                   daemon_recovery_test.cpp)
+                                   daemon_recovery_test.cpp daemon_bad_input_test.cpp)
 target_link_libraries(akfilc_daemon_tests PRIVATE akfilc_daemon akfilc_test_support GTest::gtest_main
                       akfilc_warnings)
 target_compile_definitions(akfilc_daemon_tests PRIVATE AKFILC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -36,6 +36,11 @@ TEST(Daemon, EndToEndMatchesTheOfflineExperiment) {
   ASSERT_EQ(reports.size(), 30U) << daemon::to_string(h.ctl().state()) << ": "
                                  << daemon::to_string(h.ctl().fault_reason());
   EXPECT_EQ(h.ctl().state(), Lifecycle::finished);
+  std::printf("samples missing %llu, rejected %llu, late replies %llu, overruns %llu\n",
+              static_cast<unsigned long long>(h.ctl().stats().missing_feedback.load()),
+              static_cast<unsigned long long>(h.ctl().stats().rejected_samples.load()),
+              static_cast<unsigned long long>(h.ctl().stats().late_replies.load()),
+              static_cast<unsigned long long>(h.ctl().stats().overruns.load()));
   Scenario s = builtin_scenario("paper");
   s.trials = 30;
   const MethodRun offline = run_method(s, Method::akf_auto);
@@ -70,6 +75,7 @@ void disarm() {
 }  // namespace
 
 TEST(Daemon, LoopAllocatesNothingAndLocksNoMutexDuringATrial) {
+  AKFILC_SKIP_WITHOUT_ALLOCATION_COUNTER();
   const auto cfg = test::fast_config(test::fresh_dir("d_alloc"), 4);
   std::size_t allocations = 0;
   std::size_t locks = 0;

@@ -96,6 +96,8 @@ struct LoopStats {
   std::atomic<std::uint64_t> rejected_samples{0};  ///< impossible positions, rejected
   std::atomic<std::uint64_t> saturations{0};       ///< commands clamped to u_max
   std::atomic<std::uint64_t> late_inputs{0};       ///< ticks spent at home waiting for learning
+  std::atomic<std::uint64_t> rejected_frames{0};   ///< received frames that did not decode
+  std::atomic<std::uint64_t> late_replies{0};      ///< TPDOs answering an earlier SYNC, discarded
   std::atomic<std::int64_t> exec_max_ns{0};
   std::atomic<std::int64_t> exec_sum_ns{0};
 };
