@@ -17,6 +17,14 @@ target_compile_definitions(akfilc_dds_tools_tests PRIVATE
 gtest_discover_tests(akfilc_dds_tools_tests PROPERTIES LABELS dds DISCOVERY_TIMEOUT 60
                      ENVIRONMENT "${_akfilc_ops_env}")
 
+# An older daemon's akfilc/loop_stats (the type before LoopStats.service), for the compatibility
+# test of the monitor.
+idlc_generate(TARGET akfilc_loop_stats_v1_idl
+              FILES ${CMAKE_CURRENT_SOURCE_DIR}/akfilc_loop_stats_v1.idl)
+add_executable(old_loop_stats_writer old_loop_stats_writer.c)
+target_link_libraries(old_loop_stats_writer PRIVATE akfilc_loop_stats_v1_idl CycloneDDS::ddsc)
+target_include_directories(old_loop_stats_writer PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+
 add_executable(akfilc_ops_process_tests ops_process_test.cpp dds_abuse_test.cpp)
 target_link_libraries(akfilc_ops_process_tests PRIVATE akfilc_dds_tools akfilc_persistence
                       nlohmann_json::nlohmann_json GTest::gtest_main akfilc_warnings)
@@ -24,8 +32,10 @@ target_compile_definitions(akfilc_ops_process_tests PRIVATE
   AKFILC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   AKFILC_DAEMON_PATH="$<TARGET_FILE:akf-ilcd>"
   AKFILC_MONITOR_PATH="$<TARGET_FILE:akf-ilc-monitor>"
-  AKFILC_CTL_PATH="$<TARGET_FILE:akf-ilc-ctl>")
-add_dependencies(akfilc_ops_process_tests akf-ilcd akf-ilc-monitor akf-ilc-ctl)
+  AKFILC_CTL_PATH="$<TARGET_FILE:akf-ilc-ctl>"
+  AKFILC_OLD_WRITER_PATH="$<TARGET_FILE:old_loop_stats_writer>")
+add_dependencies(akfilc_ops_process_tests akf-ilcd akf-ilc-monitor akf-ilc-ctl
+                 old_loop_stats_writer)
 # Each test starts its own daemon (three threads, one of them SCHED_FIFO at 500 Hz): 60 s is
 # ample for the longest (pause, resume, reset, start: about 10 s alone).
 gtest_discover_tests(akfilc_ops_process_tests PROPERTIES LABELS dds TIMEOUT 60

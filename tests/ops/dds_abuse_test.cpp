@@ -6,10 +6,11 @@
 // the in-process simulated drives: a reference and the one abused. Side by side rather than one
 // after the other so that both see the same load from the rest of this 2-core machine; what is
 // compared is what a user would notice: every trial run, reported and persisted, the same errors
-// (bit for bit when neither run missed a feedback sample: the plants and the learning are
-// deterministic then), no more overruns or missing feedback, and a wake-up p99 within a sanity
-// bound of the reference (3x + 200 us: timing belongs in benchmarks, not unit tests). Domains
-// 109..112 (tests/ops's), loopback only.
+// (bit for bit as long as neither run missed a feedback sample: the plants and the learning are
+// deterministic then), no more overruns or missing feedback, a wake-up p99 within a sanity bound
+// of the reference (timing belongs in benchmarks, not unit tests; the bounds are measured, see
+// expect_loop_as_in), the same time to exit. Plus today's monitor against an older daemon's
+// loop statistics. Domains 109..112 and 116 (tests/ops's), loopback only.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -778,4 +779,28 @@ TEST(DdsAbuse, ACommandFloodIsRejectedCountedAndTheRunIsUnchanged) {
       << "kB: the first flood's memory was not used again";
   EXPECT_EQ(obs.statuses().size(), 2U * kFloodTrials);
   EXPECT_LT(max_latency_ms(obs.statuses()), 2000.0);
+}
+
+// An akf-ilc-monitor of today against an older daemon, whose LoopStats lack the service counters:
+// it shows the sample with the counters at 0. (With ServiceCounters @appendable, Cyclone 0.10.2
+// aborted the monitor in dds_take.)
+TEST(DdsCompat, TheMonitorReadsAnOlderDaemonsLoopStats) {
+  constexpr int kDomain = 116;
+  const std::string dir = test::fresh_dir("compat_old_loop_stats");
+  Process old({AKFILC_OLD_WRITER_PATH, std::to_string(kDomain), "10"}, dir + "/old.out",
+              dir + "/old.err");
+  ASSERT_TRUE(
+      test::wait_until([&] { return old.err().find("written") != std::string::npos; }, 10.0))
+      << old.err();
+  const auto mon =
+      test::run_tool(test::concat(test::concat({test::kMonitor}, test::dds_args(kDomain)),
+                                  {"--json", "--duration", "1.5"}),
+                     dir, "monitor");
+  ASSERT_TRUE(test::exited_with(mon, 0)) << test::describe(mon);
+  const auto loops = test::of_topic(test::json_lines(mon.out), "akfilc/loop_stats");
+  ASSERT_EQ(loops.size(), 1U) << mon.out;
+  EXPECT_EQ(loops[0]["machine_id"], "gantry-old");
+  EXPECT_EQ(loops[0]["since_start"]["cycles"], 1234);
+  EXPECT_EQ(loops[0]["service"]["commands"], 0);
+  EXPECT_EQ(loops[0]["service"]["samples_written"], 0);
 }
