@@ -485,6 +485,15 @@ int main(int argc, char** argv) {
         st.overruns.load(), st.missing_feedback.load(), st.rejected_samples.load(),
         st.saturations.load(), st.late_inputs.load(), st.rejected_frames.load(),
         st.late_replies.load());
+    if (dds) {
+      const ops::ServiceCounters dc = dds->counters();
+      spdlog::info(
+          "summary: DDS commands {} (accepted {}, malformed {}, refused {}, rate-limited {}, "
+          "duplicates {}), other machines' {} ignored; samples written {}, dropped {}, write "
+          "errors {}",
+          dc.commands, dc.accepted, dc.rejected_invalid, dc.rejected_refused, dc.rate_limited,
+          dc.duplicates, dc.ignored, dc.written, dc.dropped, dc.write_errors);
+    }
     spdlog::info(
         "summary: CPU {:.2f} s in {:.1f} s wall ({:.1f} % of one core, including the simulated "
         "drives)",
