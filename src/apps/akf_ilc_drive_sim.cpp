@@ -4,7 +4,13 @@
 //   akf-ilc-drive-sim [CONFIG.yaml] [--interface IF] [--seed S] [--first-trial I]
 //                     [--drop F] [--delay N] [--heartbeat-stop-after S] [--silent-after S]
 //                     [--emcy-trial I] [--emcy-sample K] [--emcy-code C]
-//                     [--glitch-trial I] [--glitch-sample K] [--glitch-value V] [--check-config]
+//                     [--glitch-trial I] [--glitch-sample K] [--glitch-value V]
+//                     [--glitch I,K,V[,NODE]]... [--glitch-jump I,K,D[,NODE]]... [--lose I,K,N]...
+//                     [--check-config]
+//
+// --glitch sends V counts instead of the position at trial I, sample K; --glitch-jump the position
+// plus D counts (an impossible jump, no encoder extreme); --lose sends no TPDO1 (of any node) for
+// N SYNCs from sample K of trial I. Each may be given several times.
 //
 // Exit status: 0 stopped by SIGTERM/SIGINT (or --check-config passed), 2 bad configuration or
 // command line, 1 the bus could not be opened.
@@ -15,6 +21,8 @@
 #include <getopt.h>
 #include <iostream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "cli.hpp"
 #include <akfilc/can/socketcan_bus.hpp>
@@ -37,7 +45,9 @@ constexpr const char* kUsage =
     "usage: akf-ilc-drive-sim [CONFIG.yaml] [--interface IF] [--seed S] [--first-trial I]\n"
     "         [--drop FRACTION] [--delay SYNCS] [--heartbeat-stop-after SECONDS]\n"
     "         [--silent-after SECONDS] [--emcy-trial I] [--emcy-sample K] [--emcy-code C]\n"
-    "         [--glitch-trial I] [--glitch-sample K] [--glitch-value V] [--check-config]\n";
+    "         [--glitch-trial I] [--glitch-sample K] [--glitch-value V]\n"
+    "         [--glitch I,K,V[,NODE]]... [--glitch-jump I,K,D[,NODE]]... [--lose I,K,N]...\n"
+    "         [--check-config]\n";
 
 [[noreturn]] void usage_error(const std::string& what) {
   akfilc::apps::usage_exit("akf-ilc-drive-sim", what, kUsage);
@@ -63,6 +73,24 @@ long whole(const char* s, const char* what, long lo, long hi) {
   return v;
 }
 
+/// "a,b,c[,d]": `min_fields`..`ranges.size()` whole numbers, each in its range.
+std::vector<long> wholes(const std::string& s, const char* what, std::size_t min_fields,
+                         const std::vector<std::pair<long, long>>& ranges) {
+  std::vector<long> out;
+  std::size_t from = 0;
+  while (true) {
+    const std::size_t comma = s.find(',', from);
+    const std::string part = s.substr(from, comma == std::string::npos ? comma : comma - from);
+    if (out.size() >= ranges.size())
+      usage_error(std::string(what) + ": too many fields in '" + s + "'");
+    out.push_back(whole(part.c_str(), what, ranges[out.size()].first, ranges[out.size()].second));
+    if (comma == std::string::npos) break;
+    from = comma + 1;
+  }
+  if (out.size() < min_fields) usage_error(std::string(what) + ": too few fields in '" + s + "'");
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -80,6 +108,9 @@ int main(int argc, char** argv) {
     kGlitchTrial,
     kGlitchSample,
     kGlitchValue,
+    kGlitch,
+    kGlitchJump,
+    kLose,
     kCheck,
     kHelp
   };
@@ -96,6 +127,9 @@ int main(int argc, char** argv) {
                                    {"glitch-trial", required_argument, nullptr, kGlitchTrial},
                                    {"glitch-sample", required_argument, nullptr, kGlitchSample},
                                    {"glitch-value", required_argument, nullptr, kGlitchValue},
+                                   {"glitch", required_argument, nullptr, kGlitch},
+                                   {"glitch-jump", required_argument, nullptr, kGlitchJump},
+                                   {"lose", required_argument, nullptr, kLose},
                                    {"check-config", no_argument, nullptr, kCheck},
                                    {"help", no_argument, nullptr, kHelp},
                                    {nullptr, 0, nullptr, 0}};
@@ -175,9 +209,34 @@ int main(int argc, char** argv) {
         f.glitch_value =
             static_cast<std::int32_t>(whole(v, "--glitch-value", -2147483648L, 2147483647L));
         break;
+      case kGlitch:
+      case kGlitchJump: {
+        const char* what = flag == kGlitch ? "--glitch" : "--glitch-jump";
+        const auto w = wholes(value, what, 3,
+                              {{0, 1000000}, {0, 10000000}, {-2147483648L, 2147483647L}, {1, 127}});
+        akfilc::drive::DriveFaults::Glitch g;
+        g.trial = static_cast<int>(w[0]);
+        g.sample = static_cast<int>(w[1]);
+        g.value = static_cast<std::int32_t>(w[2]);
+        g.node = w.size() > 3 ? static_cast<unsigned>(w[3]) : 0U;
+        g.jump = flag == kGlitchJump;
+        f.glitches.push_back(g);
+        break;
+      }
+      case kLose: {
+        const auto w = wholes(value, "--lose", 3, {{0, 1000000}, {0, 10000000}, {1, 10000000}});
+        f.losses.push_back(
+            {static_cast<int>(w[0]), static_cast<int>(w[1]), static_cast<int>(w[2])});
+        break;
+      }
       default:
         break;
     }
+  }
+  for (const auto& g : f.glitches) {
+    bool known = g.node == 0;
+    for (const auto& a : cfg.axes) known = known || a.node == g.node;
+    if (!known) usage_error("--glitch: no axis has node " + std::to_string(g.node));
   }
   if (check_only) {
     std::cout << path << ": OK (" << cfg.axes.size() << " axes on " << file.interface << ")\n";

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -23,6 +24,9 @@ DriveSimulator::DriveSimulator(DriveSimConfig config)
   if (cfg_.faults.emcy_node == 0 && !cfg_.axes.empty()) cfg_.faults.emcy_node = cfg_.axes[0].node;
   if (cfg_.faults.glitch_node == 0 && !cfg_.axes.empty())
     cfg_.faults.glitch_node = cfg_.axes[0].node;
+  for (auto& g : cfg_.faults.glitches) {
+    if (g.node == 0 && !cfg_.axes.empty()) g.node = cfg_.axes[0].node;
+  }
 }
 
 std::int32_t DriveSimulator::to_counts(const Node& n, double metres) const {
@@ -156,6 +160,28 @@ void DriveSimulator::on_sync(can::Bus& bus, double now, std::uint8_t counter) {
     if (n.cfg.node == cfg_.faults.glitch_node && n.trial == cfg_.faults.glitch_trial &&
         n.sample == cfg_.faults.glitch_sample && n.homed) {
       reported = cfg_.faults.glitch_value;
+    }
+    bool lost = false;
+    if (n.homed) {
+      for (const auto& g : cfg_.faults.glitches) {
+        if (g.node != n.cfg.node || g.trial != n.trial || g.sample != n.sample) continue;
+        if (!g.jump) {
+          reported = g.value;
+        } else {
+          const std::int64_t v = static_cast<std::int64_t>(n.position) + g.value;
+          reported = static_cast<std::int32_t>(
+              std::clamp<std::int64_t>(v, std::numeric_limits<std::int32_t>::min(),
+                                       std::numeric_limits<std::int32_t>::max()));
+        }
+      }
+      for (const auto& l : cfg_.faults.losses) {
+        if (l.trial == n.trial && n.sample >= l.sample && n.sample < l.sample + l.count)
+          lost = true;
+      }
+    }
+    if (lost) {
+      ++stats_.frames_dropped;  // the reply to this SYNC never leaves the drive
+      continue;
     }
     std::uint16_t status = n.sm.statusword();
     if (n.homed) status |= kStatuswordHomed;

@@ -16,8 +16,9 @@
 //     send TPDO1. So SYNC #k of a trial reports y(k): the trial is the lifted system of the spec.
 //   - Heartbeat producer at the configured period.
 // Fault injection: drop a fraction of the frames it sends, delay TPDO1 by whole SYNC periods,
-// stop the heartbeat after a time, raise an EMCY (and Fault) at a given trial and sample, send a
-// glitched position, go silent after a time.
+// stop the heartbeat after a time, raise an EMCY (and Fault) at a given trial and sample, send
+// glitched positions (an INT32 extreme or any value, or an impossible jump from the true position),
+// lose every node's samples for a burst of SYNCs, go silent after a time.
 
 #include <atomic>
 #include <cstdint>
@@ -58,6 +59,25 @@ struct DriveFaults {
   unsigned glitch_node = 0;  ///< 0: the first axis
   std::int32_t glitch_value = 2147483647;
   double silent_after = 0.0;  ///< s after start: send nothing more; 0: never
+  /// More glitched positions (akf-ilc-drive-sim --glitch, --glitch-jump), besides the one above.
+  struct Glitch {
+    int trial = 0;
+    int sample = 0;
+    unsigned node = 0;  ///< 0: the first axis
+    /// false: send `value` counts instead of the position; true: send the position plus
+    /// `value` counts (saturated to INT32), an impossible jump that is no encoder extreme.
+    bool jump = false;
+    std::int32_t value = 0;
+  };
+  std::vector<Glitch> glitches;
+  /// Bursts of lost samples (--lose): no node sends TPDO1 for `count` SYNCs from y(sample) of
+  /// `trial` on (as when the bus or the drives stall), counted in frames_dropped.
+  struct Loss {
+    int trial = 0;
+    int sample = 0;
+    int count = 1;
+  };
+  std::vector<Loss> losses;
 };
 
 struct DriveSimConfig {
