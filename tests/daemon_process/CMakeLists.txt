@@ -23,3 +23,12 @@ target_compile_definitions(akfilc_daemon_hil_tests PRIVATE ${_akfilcd_process_de
   AKFILC_MONITOR_PATH="$<TARGET_FILE:akf-ilc-monitor>" AKFILC_CTL_PATH="$<TARGET_FILE:akf-ilc-ctl>")
 add_dependencies(akfilc_daemon_hil_tests akf-ilcd akf-ilc-drive-sim akf-ilc-monitor akf-ilc-ctl)
 gtest_discover_tests(akfilc_daemon_hil_tests PROPERTIES LABELS hil DISCOVERY_TIMEOUT 60)
+
+# Issue 6 over vcan: frame loss and glitched positions injected by akf-ilc-drive-sim (label hil).
+add_executable(akfilc_daemon_loss_hil_tests daemon_loss_hil_test.cpp)
+target_link_libraries(akfilc_daemon_loss_hil_tests PRIVATE akfilc_daemon akfilc_experiment
+                      GTest::gtest_main nlohmann_json::nlohmann_json akfilc_warnings)
+target_compile_definitions(akfilc_daemon_loss_hil_tests PRIVATE ${_akfilcd_process_defs}
+  AKFILC_MONITOR_PATH="$<TARGET_FILE:akf-ilc-monitor>")
+add_dependencies(akfilc_daemon_loss_hil_tests akf-ilcd akf-ilc-drive-sim akf-ilc-monitor)
+gtest_discover_tests(akfilc_daemon_loss_hil_tests PROPERTIES LABELS hil DISCOVERY_TIMEOUT 60)
