@@ -14,8 +14,9 @@ target_link_libraries(akfilc_dds_tools_tests PRIVATE akfilc_dds_tools nlohmann_j
                       GTest::gtest_main akfilc_warnings)
 target_compile_definitions(akfilc_dds_tools_tests PRIVATE
   AKFILC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(akfilc_dds_tools_tests PROPERTIES LABELS dds DISCOVERY_TIMEOUT 60
-                     ENVIRONMENT "${_akfilc_ops_env}")
+# (DISCOVERY_TIMEOUT after PROPERTIES: it ends the property list, so a property after it is lost.)
+gtest_discover_tests(akfilc_dds_tools_tests PROPERTIES LABELS dds
+                     ENVIRONMENT "${_akfilc_ops_env}" DISCOVERY_TIMEOUT 60)
 
 # An older daemon's akfilc/loop_stats (the type before LoopStats.service), for the compatibility
 # test of the monitor.
@@ -39,7 +40,7 @@ add_dependencies(akfilc_ops_process_tests akf-ilcd akf-ilc-monitor akf-ilc-ctl
 # Each test starts its own daemon (three threads, one of them SCHED_FIFO at 500 Hz): 60 s is
 # ample for the longest (pause, resume, reset, start: about 10 s alone).
 gtest_discover_tests(akfilc_ops_process_tests PROPERTIES LABELS dds TIMEOUT 60
-                     DISCOVERY_TIMEOUT 60 ENVIRONMENT "${_akfilc_ops_env}")
+                     ENVIRONMENT "${_akfilc_ops_env}" DISCOVERY_TIMEOUT 60)
 
 # The daemon's DDS thread in-process (ops::StatusService with a stand-in controller): counters by
 # reason, per-writer rate limits, the log under a flood.
@@ -52,4 +53,4 @@ target_compile_definitions(akfilc_status_service_tests PRIVATE
   AKFILC_MONITOR_PATH="$<TARGET_FILE:akf-ilc-monitor>"
   AKFILC_CTL_PATH="$<TARGET_FILE:akf-ilc-ctl>")
 gtest_discover_tests(akfilc_status_service_tests PROPERTIES LABELS dds TIMEOUT 60
-                     DISCOVERY_TIMEOUT 60 ENVIRONMENT "${_akfilc_ops_env}")
+                     ENVIRONMENT "${_akfilc_ops_env}" DISCOVERY_TIMEOUT 60)

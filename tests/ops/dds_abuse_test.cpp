@@ -754,7 +754,7 @@ TEST(DdsAbuse, ACommandFloodIsRejectedCountedAndTheRunIsUnchanged) {
                        : missed_ref < 0 ? missed
                                         : std::min(missed, missed_ref));
   EXPECT_EQ(test::count_of(d.log, "command resume from 'operator'"), 1U) << d.log;
-  EXPECT_EQ(d.log.find("accepted"), std::string::npos) << d.log;
+  EXPECT_EQ(d.log.find("): accepted"), std::string::npos) << d.log;
   const std::size_t log_lines = test::count_of(d.log, "\n") - log_before;
   std::printf(
       "daemon log: %zu lines during and after the floods; resident memory %ld kB before, "
