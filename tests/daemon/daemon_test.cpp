@@ -75,6 +75,7 @@ void disarm() {
 }  // namespace
 
 TEST(Daemon, LoopAllocatesNothingAndLocksNoMutexDuringATrial) {
+  AKFILC_SKIP_WITHOUT_ALLOCATION_COUNTER();
   const auto cfg = test::fast_config(test::fresh_dir("d_alloc"), 4);
   std::size_t allocations = 0;
   std::size_t locks = 0;

@@ -276,8 +276,12 @@ class MasterHarness {
     const drive::FaultReport& fr = master_.fault();
     if (master_.faulted()) {
       check(fr.axis >= -1 && fr.axis < static_cast<int>(master_.axes()), "fault axis out of range");
-      check(fr.fault != drive::MasterFault::bus_off || fr.axis == -1, "bus-off names an axis");
-      check(fr.fault == drive::MasterFault::bus_off || fr.axis >= 0, "node fault names no axis");
+      // Bus faults (bus-off, error passive: the controller's state) are nobody's; node faults
+      // name the axis.
+      const bool bus_fault =
+          fr.fault == drive::MasterFault::bus_off || fr.fault == drive::MasterFault::error_passive;
+      check(!bus_fault || fr.axis == -1, "a bus fault names an axis");
+      check(bus_fault || fr.axis >= 0, "node fault names no axis");
       check(fr.fault != drive::MasterFault::emcy || fr.emcy_code != 0, "EMCY fault without code");
       check(to_string(fr.fault) != "?", "fault without a name");
     } else {

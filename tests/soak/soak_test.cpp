@@ -100,6 +100,13 @@ void disarm() {
 }  // namespace
 
 TEST(Soak, HundredHertzForAShiftMemoryFlatNoAllocationEveryTrialLatencyNearCyclictest) {
+  // What it asserts means nothing under a sanitizer: no allocation counter there, resident memory
+  // grows with ASan's quarantine and shadow, and the latency compares uninstrumented cyclictest
+  // with an instrumented loop. The sanitizers check the same loop in the daemon tests.
+  if (test::kSanitized) {
+    GTEST_SKIP() << "sanitizer build: no allocation counter, resident memory and latency are the "
+                    "sanitizer's";
+  }
   const double seconds = soak_seconds();
   const std::string dir = test::fresh_dir("soak");
   std::filesystem::create_directories(dir);

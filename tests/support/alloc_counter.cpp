@@ -35,6 +35,7 @@ std::size_t akfilc::test::thread_mutex_locks() noexcept {
   return g_thread_locks.load();
 }
 
+#if !AKFILC_TEST_SANITIZED
 // pthread mutexes (std::mutex, spdlog, stdio locks all end here): counted on an armed thread.
 // The originals come from dlsym(RTLD_NEXT); libc's own internal locking does not go through these
 // public symbols, so resolving them cannot recurse.
@@ -56,6 +57,7 @@ int pthread_mutex_trylock(pthread_mutex_t* m) {
   return original(m);
 }
 }
+#endif
 
 namespace akfilc::test {
 AllocationCounter::AllocationCounter() {
@@ -70,17 +72,9 @@ std::size_t AllocationCounter::count() const {
 }
 }  // namespace akfilc::test
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define AKFILC_COUNT_MALLOC 0
+#if AKFILC_TEST_SANITIZED
+// Sanitizer build: nothing is replaced (see alloc_counter.hpp), the counters stay at zero.
 #else
-#define AKFILC_COUNT_MALLOC 1
-#endif
-
-bool akfilc::test::counts_malloc() {
-  return AKFILC_COUNT_MALLOC != 0;
-}
-
-#if AKFILC_COUNT_MALLOC
 // glibc lets an executable interpose malloc; the originals stay reachable as __libc_*.
 extern "C" {
 void* __libc_malloc(std::size_t);
@@ -109,14 +103,10 @@ int posix_memalign(void** out, std::size_t a, std::size_t n) {
   return *out ? 0 : 12;
 }
 }
-#endif
 
-// operator new: counted itself (so that the count holds under sanitizers too), then malloc.
+// operator new goes to the malloc above (counted there).
 namespace {
 void* counted_new(std::size_t n) {
-#if !AKFILC_COUNT_MALLOC
-  note();
-#endif
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
   throw std::bad_alloc();
 }
@@ -139,3 +129,4 @@ void operator delete(void* p, std::size_t) noexcept {
 void operator delete[](void* p, std::size_t) noexcept {
   std::free(p);
 }
+#endif

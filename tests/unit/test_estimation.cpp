@@ -121,6 +121,7 @@ TEST(ParameterFilter, QthStaysInsideItsClip) {
 }
 
 TEST(ParameterFilter, StepAllocatesNothing) {
+  AKFILC_SKIP_WITHOUT_ALLOCATION_COUNTER();
   AxisPlantConfig c = paper_axis(0, true);
   AxisPlant plant(c, 5, 0);
   const auto u = prbs(1000, 1.0, 2);
@@ -150,15 +151,17 @@ TEST(ParameterFilter, StepAllocatesNothing) {
 }
 
 TEST(AllocationCounter, CountsWhatAllocates) {
+  AKFILC_SKIP_WITHOUT_ALLOCATION_COUNTER();
   // The counter itself must be able to fail: an Eigen dynamic vector and a std::vector allocate.
   akfilc::test::AllocationCounter counter;
   Eigen::VectorXd v(100);
   v.setZero();
   std::vector<int> w(10);
-  EXPECT_GE(counter.count(), akfilc::test::counts_malloc() ? 2U : 1U);
+  EXPECT_GE(counter.count(), 2U);
 }
 
 TEST(AllocationCounter, CountsMutexLocksOnAnArmedThread) {
+  AKFILC_SKIP_WITHOUT_ALLOCATION_COUNTER();
   akfilc::test::reset_thread_counts();
   std::mutex m;
   akfilc::test::arm_this_thread();
