@@ -67,7 +67,10 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
        // stay up after the trials: akf-ilc-ctl stop ends the run
        {"when_done: exit", "when_done: idle"},
        {"domain_id: 0", "domain_id: " + std::to_string(kDomain)},
-       {"config: dds/loopback.xml", "config: " + test::source_path("config/dds/loopback.xml")}});
+       {"config: dds/loopback.xml", "config: " + test::source_path("config/dds/loopback.xml")},
+       // The loop beside the drives on vCPU 0 (as daemon_loss_hil_test.cpp): a VM stall then
+       // delays both instead of losing the drives' replies.
+       {"cpu: -1 ", "cpu: 0 "}});
   const std::string xml = test::source_path("config/dds/loopback.xml");
   const std::vector<std::string> dds_args = {
       "--domain", std::to_string(kDomain), "--dds-config", xml, "--machine", kMachine};
@@ -83,8 +86,8 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
 
   Process candump({"candump", "-L", kInterface}, dump, dir + "/candump.err");
   ASSERT_TRUE(candump.started());
-  Process sim({AKFILC_DRIVE_SIM_PATH, test::source_path("config/drive-sim.yaml"), "--interface",
-               kInterface},
+  Process sim({"chrt", "-f", "79", "taskset", "-c", "0", AKFILC_DRIVE_SIM_PATH,
+               test::source_path("config/drive-sim.yaml"), "--interface", kInterface},
               dir + "/drive-sim.out", "");
   ASSERT_TRUE(sim.started());
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the drives are on the bus
