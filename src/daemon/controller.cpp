@@ -183,8 +183,12 @@ Controller::~Controller() {
 }
 
 void Controller::start() {
+  // The learner's first trial is read here, before the loop thread exists: once it runs, trial_
+  // is the loop's alone (end_trial() increments it), and a learner thread that started late
+  // would otherwise read it unordered with that write (TSan found it) and wait for the wrong slot.
+  const std::int64_t first_trial = trial_;
   loop_thread_ = std::thread([this] { loop_main(); });
-  learner_thread_ = std::thread([this] { learner_main(); });
+  learner_thread_ = std::thread([this, first_trial] { learner_main(first_trial); });
 }
 
 void Controller::join() {
@@ -324,9 +328,13 @@ void Controller::tick(std::int64_t now_ns) {
         }
         return;
       }
-      if (at_home_waiting(now_ns)) return;
+      // Until the learner has learned the trial just run, the state stays Learning: Paused,
+      // Finished or Idle promise that every trial run so far is learned (next_trial() counts it),
+      // and a trial must not start on the previous plan. (A slow learner showed Paused first.)
+      const bool learned = next_trial_.load(std::memory_order_acquire) >= trial_;
+      if (learned && at_home_waiting(now_ns)) return;
       const TrialSlot& s = slots_[static_cast<std::size_t>(trial_ & 1)];
-      if (s.owner.load(std::memory_order_acquire) == 1 && s.trial == trial_) {
+      if (learned && s.owner.load(std::memory_order_acquire) == 1 && s.trial == trial_) {
         begin_trial();
       } else {
         // Learning is late: the axes stay at home (no SYNC, so the drives do not move).
@@ -653,8 +661,8 @@ persistence::LearningState Controller::learned_state_for(std::int64_t next_trial
   return st;
 }
 
-void Controller::learner_main() {
-  std::int64_t trial = trial_;
+void Controller::learner_main(std::int64_t first_trial) {
+  std::int64_t trial = first_trial;
   // The last good end-of-trial filter state per axis (what a restart resumes from).
   std::vector<std::vector<double>> filter_good;
   std::vector<std::array<double, 2>> sf_good;

@@ -230,7 +230,7 @@ class Controller {
   };
 
   void loop_main();
-  void learner_main();
+  void learner_main(std::int64_t first_trial);
   void tick(std::int64_t now_ns);
   void begin_trial();
   void running_tick(double now_s);
