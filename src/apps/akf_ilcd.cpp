@@ -209,6 +209,13 @@ int main(int argc, char** argv) {
   }
   if (trials >= 0) cfg.trial.trials = static_cast<int>(trials);
   if (!state_dir.empty()) cfg.state_dir = state_dir;
+  const daemon::GainLifetime life = daemon::simulated_gain_lifetime(cfg);
+  if (trials > 0 && life.trial >= 0 && trials > life.trial) {
+    // As the loader refuses trial.trials beyond the simulated tool's life.
+    usage_error("--trials " + std::to_string(trials) + ": the simulated axis " + life.axis +
+                "'s gain wears to zero at trial " + std::to_string(life.trial) +
+                " (bus.scenario); plan at most " + std::to_string(life.trial));
+  }
   if (check_only) {
     std::cout << path << ": OK (" << cfg.axes.size() << " axes, "
               << (cfg.bus.backend == daemon::BusBackend::simulated
@@ -228,6 +235,12 @@ int main(int argc, char** argv) {
   auto log = make_logger(cfg.logging.level);
   spdlog::info("akf-ilcd {} on {}: {} axes, N = {}, {} Hz, config {}", AKFILC_VERSION,
                cfg.machine_id, cfg.axes.size(), cfg.trial.samples, 1.0 / cfg.trial.period, path);
+  if (cfg.trial.trials == 0 && life.trial >= 0) {
+    spdlog::warn(
+        "simulated axis {}'s gain wears to zero at trial {}: a run until stopped faults there "
+        "(learning diverged); a scenario without wear runs on",
+        life.axis, life.trial);
+  }
 
   // The learned state: resume, start fresh, or refuse.
   const std::uint64_t hash = daemon::learning_hash(cfg);

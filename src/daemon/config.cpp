@@ -6,6 +6,7 @@
 // count and start values are checked against the axes), then everything else. Unknown keys are
 // reported by each map's finish(), so a misspelt key never falls back to a default.
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdio>
@@ -581,10 +582,37 @@ DaemonConfig load_daemon_config(const std::string& path) {
     check_fault(fault_maps.emcy, s.faults.emcy_node, s.faults.emcy_sample, s.faults.emcy_trial);
     check_fault(fault_maps.glitch, s.faults.glitch_node, s.faults.glitch_sample,
                 s.faults.glitch_trial);
+    // A planned run beyond the simulated tool's life would end in a divergence fault: refused
+    // here, as akf-ilc-sim refuses it. (Until stopped, trials: 0, it is the operator's call.)
+    const GainLifetime life = simulated_gain_lifetime(c);
+    if (t.trials > 0 && life.trial >= 0 && t.trials > life.trial) {
+      const std::string what = std::to_string(t.trials) + " trials, but the simulated axis " +
+                               life.axis + "'s gain wears to zero at trial " +
+                               std::to_string(life.trial) + " (bus.scenario " + scenario.name +
+                               "); plan at most " + std::to_string(life.trial) +
+                               " or use a scenario without wear";
+      if (trial) trial->fail("trials", what);
+      root.fail("trial", what);
+    }
   }
 
   root.finish();
   return c;
+}
+
+GainLifetime simulated_gain_lifetime(const DaemonConfig& config) {
+  GainLifetime out;
+  if (config.bus.backend != BusBackend::simulated) return out;
+  for (const auto& d : config.bus.simulation.axes) {
+    const double wear = d.plant.variation.wear;
+    if (!(wear > 0.0)) continue;
+    // The first i with 1 - wear i <= 0 (the check of akf-ilc-sim), rounding aside.
+    auto i = static_cast<int>(std::min(std::ceil(1.0 / wear), 1e9));
+    while (i > 0 && 1.0 - wear * (i - 1) <= 0.0) --i;
+    while (1.0 - wear * i > 0.0) ++i;
+    if (out.trial < 0 || i < out.trial) out = {i, d.name};
+  }
+  return out;
 }
 
 std::uint64_t learning_hash(const DaemonConfig& config) {

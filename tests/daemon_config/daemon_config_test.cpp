@@ -207,6 +207,21 @@ TEST(ShippedConfig, HardwareExampleLoads) {
   EXPECT_TRUE(c.dds.enabled);
 }
 
+// The simulated tool's life: the paper's X axis (wear 0.01) has no gain left at trial 100; a
+// run of up to 100 trials is accepted, the repetitive scenario has none, SocketCAN never.
+TEST(DaemonConfig, TheSimulatedWearBoundsThePlannedTrials) {
+  const DaemonConfig hundred = load_text("trial: {trials: 100}\n");
+  const GainLifetime life = simulated_gain_lifetime(hundred);
+  EXPECT_EQ(life.trial, 100);
+  EXPECT_EQ(life.axis, "X");
+  EXPECT_EQ(
+      simulated_gain_lifetime(load_text("bus: {scenario: repetitive}\ntrial: {trials: 500}\n"))
+          .trial,
+      -1);
+  EXPECT_EQ(simulated_gain_lifetime(load_text("trial: {trials: 0}\n")).trial, 100)
+      << "until stopped is accepted (the daemon warns)";
+}
+
 // --- defaults and resolution -----------------------------------------------------------------
 
 TEST(DaemonConfigDefaults, AFileWithNoSectionsIsThePaperOnTheSimulatedDrives) {
@@ -548,6 +563,8 @@ std::vector<BrokenCase> broken_cases() {
       // waiting in Fault with no way to send reset-fault
       {"on_fault_wait_without_dds", "trial: {on_fault: wait}\ndds: {enabled: false}\n",
        "trial.on_fault"},
+      // the paper's simulated X axis wears 1 % per trial: no gain left at trial 100
+      {"trials_beyond_the_simulated_wear", "trial: {trials: 101}\n", "trial.trials"},
       // dds
       {"dds_domain_negative", "dds: {domain_id: -1}\n", "dds.domain_id"},
       {"dds_domain_too_big", "dds: {domain_id: 233}\n", "dds.domain_id"},

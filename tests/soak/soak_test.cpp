@@ -116,6 +116,11 @@ TEST(Soak, HundredHertzForAShiftMemoryFlatNoAllocationEveryTrialLatencyNearCycli
   cfg.trial.period = 0.01;                          // 100 Hz, as the service
   cfg.realtime.priority = 80;
   cfg.realtime.lock_memory = true;
+  // The paper's plants without their gain wear: it leaves the X axis no gain at trial 100 (3.3
+  // minutes at 100 Hz), where a real tool is changed and the run ends in a divergence fault, as
+  // it should (the 10-minute soak found it). The pole variation and the sensor drift stay.
+  for (auto& a : cfg.bus.simulation.axes) a.plant.variation.wear = 0.0;
+  ASSERT_EQ(daemon::simulated_gain_lifetime(cfg).trial, -1);
 
   // The floor: cyclictest at the same period and priority, at the same time and on the same CPU
   // as the loop (both pinned to CPU 0), so that both see the same host and the same kernel: a

@@ -111,6 +111,16 @@ struct DaemonConfig {
 /// for a bad reference CSV.
 DaemonConfig load_daemon_config(const std::string& path);
 
+/// The simulated drives' plants lose `wear` of their gain per trial (b_i = b_0 (1 - wear i),
+/// spec section 2): the first trial index at which an axis's gain is gone, and that axis's name.
+/// A run that reaches it has lost control authority and ends in a divergence fault, as a worn-out
+/// tool should. {-1, ""}: no simulated axis wears (or the backend is SocketCAN).
+struct GainLifetime {
+  int trial = -1;
+  std::string axis;
+};
+GainLifetime simulated_gain_lifetime(const DaemonConfig& config);
+
 /// A hash of everything that the learned state depends on (axes, orders, nominal models,
 /// scales, N, period, the reference samples, the learning settings); not of what can change
 /// between runs without invalidating it (trial count, state directory, logging, real time,
