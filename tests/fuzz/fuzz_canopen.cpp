@@ -174,6 +174,7 @@ class MasterHarness {
     check(!ec == f.valid(), "the in-memory bus disagrees with Frame::valid()", &f);
     if (ec) return;
     if (!f.error) ++expected_frames_;
+    if (f.error && deliver_errors_) ++expected_error_frames_;
     // What the master's decoder will see: data frames, and error frames where delivered.
     if ((!f.error || deliver_errors_) && !co::decode(f).ok()) ++expected_rejected_;
   }
@@ -303,11 +304,15 @@ class MasterHarness {
     check_master();
     // Every frame put on the bus reached the master's endpoint or was dropped there (its ring
     // holds 256 frames); when none was dropped, the master decoded each one exactly once and
-    // rejected exactly those the codec rejects.
+    // rejected exactly those the codec rejects. frames_received counts data frames only, while
+    // rx_dropped counts a dropped error frame too (where they are delivered), so with drops the
+    // sum lies between the data frames and the data plus error frames put on the bus.
     const can::BusStatus st = master_ep_->status();
-    check(st.frames_received + st.rx_dropped == expected_frames_,
+    check(st.frames_received + st.rx_dropped >= expected_frames_ &&
+              st.frames_received + st.rx_dropped <= expected_frames_ + expected_error_frames_,
           "the master's endpoint lost count of frames");
     if (st.rx_dropped == 0) {
+      check(st.frames_received == expected_frames_, "the master's endpoint lost a data frame");
       check(master_.rejected_frames() == expected_rejected_,
             "the master rejected other frames than the codec");
     }
@@ -322,6 +327,7 @@ class MasterHarness {
   double now_ = 1000.0;
   unsigned last_sync_ = 0;
   std::uint64_t expected_frames_ = 0;
+  std::uint64_t expected_error_frames_ = 0;  ///< error frames queued for the master (or dropped)
   std::uint64_t expected_rejected_ = 0;
   std::uint64_t received_[drive::kMaxAxes] = {};
 };
