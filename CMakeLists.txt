@@ -36,10 +36,13 @@ include(GNUInstallDirs)
 # --- Sanitizers (AKFILC_SANITIZE; tools/sanitize builds build-asan/ and build-tsan/) ----------
 # "address,undefined" or "thread": every target of the build folder is compiled and linked with
 # it, so that the whole suite runs under it. UB aborts (no recovery), so that a test fails on it.
+# -g1: line tables and function names, all that the reports print, and a quarter less compile
+# time than -g. AKFILC_SANITIZED tells the tests (tests/support/sanitizer.hpp) to skip what is
+# meaningless under a sanitizer, e.g. counting allocations.
 set(AKFILC_SANITIZE "" CACHE STRING "Sanitizers for the whole build: address,undefined or thread")
 if(AKFILC_SANITIZE)
   add_compile_options(-fsanitize=${AKFILC_SANITIZE} -fno-sanitize-recover=all
-                      -fno-omit-frame-pointer -g)
+                      -fno-omit-frame-pointer -g1)
   add_link_options(-fsanitize=${AKFILC_SANITIZE})
   add_compile_definitions(AKFILC_SANITIZED=1)
 endif()
@@ -58,7 +61,7 @@ if(AKFILC_BUILD_FUZZERS)
   endif()
   # C and C++ alike where clang compiles them (tools/fuzz sets clang-14 for both).
   set(akfilc_fuzz_flags -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
-                        -fno-omit-frame-pointer -g)
+                        -fno-omit-frame-pointer -g1)
   add_compile_options("$<$<COMPILE_LANG_AND_ID:CXX,Clang>:${akfilc_fuzz_flags}>"
                       "$<$<COMPILE_LANG_AND_ID:C,Clang>:${akfilc_fuzz_flags}>")
   add_compile_definitions(_GLIBCXX_ASSERTIONS)

@@ -7,6 +7,7 @@
 
 #include "alloc_counter.hpp"
 #include "daemon_harness.hpp"
+#include "sanitizer.hpp"
 #include <akfilc/can/canopen.hpp>
 #include <akfilc/can/cia402.hpp>
 #include <akfilc/experiment/runner.hpp>
@@ -276,7 +277,10 @@ TEST(DaemonSafety, HeavyFrameLossMeansTrialsAreNotLearnedFromAndNothingIsLost) {
 TEST(DaemonSafety, OnePercentFrameLossLearnsOnWithinTwiceTheLosslessError) {
   const auto set = [](double drop) {
     return [drop](daemon::DaemonConfig& c) {
-      c.trial.period = 0.002;  // 500 Hz, as the end-to-end test
+      // 500 Hz, as the end-to-end test; under a sanitizer kTimingScale times longer: at 500 Hz
+      // two ASan test processes on two cores miss feedback in bursts that leave whole trials
+      // unlearnable (up to 24 bad samples in one, beyond max_bad_fraction).
+      c.trial.period = 0.002 * test::kTimingScale;
       c.bus.simulation.faults.drop_fraction = drop;
     };
   };

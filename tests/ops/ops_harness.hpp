@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <cstring>
 #include <ctime>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -13,6 +14,15 @@
 #include "../daemon_process/process_harness.hpp"
 
 namespace akfilc::test {
+
+/// Sets a command's kind to the 32-bit value `raw`, which may lie beyond the IDL enum's values:
+/// storing that through the C enum type would be undefined behaviour in C++ (UBSan: "load of
+/// value 42, which is not a valid value for type akfilc_dds_CommandKind").
+template <typename Command>
+void set_raw_kind(Command& c, std::int32_t raw) {
+  static_assert(sizeof(c.kind) == sizeof(raw), "the IDL enum is a 32-bit int on the wire");
+  std::memcpy(&c.kind, &raw, sizeof raw);
+}
 
 inline const std::string kDaemon = AKFILC_DAEMON_PATH;
 inline const std::string kMonitor = AKFILC_MONITOR_PATH;

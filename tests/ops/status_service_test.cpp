@@ -17,6 +17,7 @@
 #include <spdlog/sinks/ostream_sink.h>
 #include <spdlog/spdlog.h>
 
+#include "../support/sanitizer.hpp"
 #include "ops_harness.hpp"
 #include <akfilc/daemon/config.hpp>
 #include <akfilc/dds/domain.hpp>
@@ -82,13 +83,14 @@ class Peer {
         },
         timeout_s);
   }
-  dds_return_t send(const std::string& machine, const std::string& id, akfilc_dds_CommandKind kind,
+  /// `kind` as the wire's int32: a value beyond the IDL enum's is no akfilc_dds_CommandKind.
+  dds_return_t send(const std::string& machine, const std::string& id, std::int32_t kind,
                     std::int64_t trials = 0, const std::string& sender = "status-service-test") {
     akfilc_dds_Command c{};
     c.machine_id = dds::dup(machine);
     c.request_id = dds::dup(id);
     c.sender = dds::dup(sender);
-    c.kind = kind;
+    test::set_raw_kind(c, kind);
     c.trials = trials;
     const dds_return_t rc = dds_write(writer_, &c);
     akfilc_dds_Command_free(&c, DDS_FREE_CONTENTS);
@@ -203,9 +205,11 @@ TEST(StatusService, EveryCommandIsCountedOnceByItsReasonAndPublished) {
   // Repeats of answered request ids (2): the same reply, acted on once.
   send("gantry-sim", id("pause", 0), akfilc_dds_PAUSE);
   send("gantry-sim", id("resume", 0), akfilc_dds_RESUME);
-  // An enum beyond the IDL's never leaves the sender: Cyclone's serialiser refuses it.
-  EXPECT_EQ(peer.send("gantry-sim", id("kind", 0), static_cast<akfilc_dds_CommandKind>(42)),
-            DDS_RETCODE_BAD_PARAMETER);
+  // An enum beyond the IDL's never leaves the sender: Cyclone's serialiser refuses it. (Not under
+  // ASan: Cyclone DDS 0.10.2 leaks the refused write's serdata, cyclonedds#1540.)
+  if (!test::kSanitized) {
+    EXPECT_EQ(peer.send("gantry-sim", id("kind", 0), 42), DDS_RETCODE_BAD_PARAMETER);
+  }
 
   const auto c = peer.counted(sent);
   ASSERT_TRUE(c.has_value());

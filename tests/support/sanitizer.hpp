@@ -28,15 +28,9 @@ namespace akfilc::test {
 
 inline constexpr bool kSanitized = AKFILC_TEST_SANITIZED != 0;
 
-/// Factor for the timing bounds of tests (deadlines, waits for a state): 1 in a plain build;
-/// ThreadSanitizer makes this code 5-15x slower, AddressSanitizer + UBSan 2-3x.
-inline constexpr double kTimingScale =
-#if defined(AKFILC_TEST_TSAN)
-    10.0;
-#elif AKFILC_TEST_SANITIZED
-    3.0;
-#else
-    1.0;
-#endif
+/// Factor for the timing bounds of tests (periods, deadlines, waits for a state): 1 in a plain
+/// build, 3 under a sanitizer. AddressSanitizer + UBSan make this code 2-3x slower; TSan makes
+/// memory-heavy code 5-15x slower, but the daemon's loop does little per tick and keeps up.
+inline constexpr double kTimingScale = AKFILC_TEST_SANITIZED ? 3.0 : 1.0;
 
 }  // namespace akfilc::test
