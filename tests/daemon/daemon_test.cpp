@@ -106,59 +106,89 @@ TEST(Daemon, LoopAllocatesNothingAndLocksNoMutexDuringATrial) {
 
 TEST(Daemon, StopMidTrialQuickStopsPersistsAndResumesBitForBit) {
   // Reference: six trials without interruption. N = 50 at 200 Hz: short trials, and a period
-  // long enough that no reply is ever late on a loaded test machine (bit for bit needs that).
+  // long enough that replies are seldom late on a loaded test machine. Bit for bit needs every
+  // reply in time in all three runs: a missed one is bridged and changes that trial (CI once
+  // compared such a trial). Such an attempt proves nothing either way and is run again, up to
+  // five times (a VM stall of tens of ms loses replies at 200 Hz); a difference between clean runs
+  // fails at once.
   auto shorter = [](daemon::DaemonConfig c) {
     c.trial.samples = 50;
     c.trial.reference = paper_reference(50);
     c.trial.period = 0.005;
+    // The paper's profile in 50 samples moves 4x as far per sample as in 200: with the shipped
+    // max_step (0.01 m) its motion was rejected as impossible, 48 samples of each trial, so that
+    // no trial after the first was learned from (as akf-ilcd's tests do for N = 50: 0.05).
+    for (auto& ax : c.axes) ax.max_step = 0.05;
     return c;
   };
-  const auto ref_cfg = shorter(test::fast_config(test::fresh_dir("d_ref"), 6));
-  std::vector<daemon::TrialReport> ref;
-  persistence::LearningState ref_final;
-  {
-    test::Harness h(ref_cfg, nullptr);
-    ref = h.run();
-    ref_final = h.ctl().learned_state();
-  }
-  ASSERT_EQ(ref.size(), 6U);
+  // Samples of the runs' trials recorded without a reply in time (each changes its trial).
+  const auto missed = [](const std::vector<daemon::TrialReport>& reports) {
+    std::uint64_t n = 0;
+    for (const auto& r : reports) n += r.bad_samples;
+    return n;
+  };
+  for (int attempt = 1;; ++attempt) {
+    const auto ref_cfg = shorter(test::fast_config(test::fresh_dir("d_ref"), 6));
+    std::vector<daemon::TrialReport> ref;
+    persistence::LearningState ref_final;
+    std::uint64_t missed_ref = 0, missed_stop = 0, missed_resumed = 0;
+    {
+      test::Harness h(ref_cfg, nullptr);
+      ref = h.run();
+      ref_final = h.ctl().learned_state();
+      missed_ref = missed(ref);
+    }
+    ASSERT_EQ(ref.size(), 6U);
+    for (const auto& r : ref) ASSERT_TRUE(r.learned) << "trial " << r.trial << " not learned from";
 
-  // Interrupted: stop in the middle of trial 3.
-  const std::string dir = test::fresh_dir("d_stop");
-  auto cfg = shorter(test::fast_config(dir, 6));
-  {
-    test::Harness h(cfg, nullptr);
-    h.ctl().start();
-    while (!(h.ctl().next_trial() == 3 && h.ctl().state() == Lifecycle::running)) {
-      std::this_thread::sleep_for(std::chrono::microseconds(200));
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));  // well inside the 51-tick trial
-    const std::size_t before = h.frames().size();
-    h.ctl().request_stop();
-    const auto reports = h.wait();
-    EXPECT_EQ(reports.size(), 3U);
-    EXPECT_EQ(h.ctl().state(), Lifecycle::stopped);
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    // On the bus after the stop: a quick stop and a disable voltage to every drive.
-    int quick_stops = 0, disables = 0;
-    const auto frames = h.frames();
-    for (std::size_t i = before; i < frames.size(); ++i) {
-      const auto r = can::canopen::decode(frames[i]);
-      if (const auto* p = r.get<can::canopen::Rpdo1>()) {
-        if (p->controlword == can::cia402::cw::kQuickStopCommand) ++quick_stops;
-        if (p->controlword == can::cia402::cw::kDisableVoltage) ++disables;
+    // Interrupted: stop in the middle of trial 3.
+    const std::string dir = test::fresh_dir("d_stop");
+    auto cfg = shorter(test::fast_config(dir, 6));
+    {
+      test::Harness h(cfg, nullptr);
+      h.ctl().start();
+      while (!(h.ctl().next_trial() == 3 && h.ctl().state() == Lifecycle::running)) {
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
       }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));  // well inside the 51 ticks
+      const std::size_t before = h.frames().size();
+      h.ctl().request_stop();
+      const auto reports = h.wait();
+      EXPECT_EQ(reports.size(), 3U);
+      missed_stop = missed(reports);
+      EXPECT_EQ(h.ctl().state(), Lifecycle::stopped);
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      // On the bus after the stop: a quick stop and a disable voltage to every drive.
+      int quick_stops = 0, disables = 0;
+      const auto frames = h.frames();
+      for (std::size_t i = before; i < frames.size(); ++i) {
+        const auto r = can::canopen::decode(frames[i]);
+        if (const auto* p = r.get<can::canopen::Rpdo1>()) {
+          if (p->controlword == can::cia402::cw::kQuickStopCommand) ++quick_stops;
+          if (p->controlword == can::cia402::cw::kDisableVoltage) ++disables;
+        }
+      }
+      EXPECT_EQ(quick_stops, 2);
+      EXPECT_EQ(disables, 2);
     }
-    EXPECT_EQ(quick_stops, 2);
-    EXPECT_EQ(disables, 2);
-  }
-  const auto loaded = persistence::load_state(dir, daemon::learning_hash(cfg));
-  ASSERT_EQ(loaded.status, persistence::LoadStatus::loaded) << loaded.message;
-  EXPECT_EQ(loaded.state.next_trial, 3);
-  {
+    const auto loaded = persistence::load_state(dir, daemon::learning_hash(cfg));
+    ASSERT_EQ(loaded.status, persistence::LoadStatus::loaded) << loaded.message;
+    EXPECT_EQ(loaded.state.next_trial, 3);
     test::Harness h(cfg, &loaded.state);
     const auto resumed = h.run();
     ASSERT_EQ(resumed.size(), 3U);
+    missed_resumed = missed(resumed);
+    if (missed_ref + missed_stop + missed_resumed > 0) {
+      std::printf(
+          "attempt %d: samples without a reply in time (reference %llu, stopped %llu, resumed "
+          "%llu): "
+          "no bit-for-bit comparison possible\n",
+          attempt, static_cast<unsigned long long>(missed_ref),
+          static_cast<unsigned long long>(missed_stop),
+          static_cast<unsigned long long>(missed_resumed));
+      ASSERT_LT(attempt, 5) << "five attempts, none with every reply in time";
+      continue;
+    }
     for (std::size_t i = 0; i < 3; ++i) {
       EXPECT_EQ(resumed[i].trial, static_cast<std::int64_t>(3 + i));
       for (std::size_t j = 0; j < 2; ++j)
@@ -167,6 +197,7 @@ TEST(Daemon, StopMidTrialQuickStopsPersistsAndResumesBitForBit) {
     const auto fin = h.ctl().learned_state();
     for (std::size_t j = 0; j < 2; ++j)
       EXPECT_EQ(fin.axes[j].get("input"), ref_final.axes[j].get("input"));
+    return;
   }
 }
 
