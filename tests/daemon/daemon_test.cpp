@@ -313,13 +313,19 @@ TEST(DaemonSafety, OnePercentFrameLossLearnsOnWithinTwiceTheLosslessError) {
       // unlearnable (up to 24 bad samples in one, beyond max_bad_fraction).
       c.trial.period = 0.002 * test::kTimingScale;
       c.bus.simulation.faults.drop_fraction = drop;
+      // What is tested is learning under loss, not the heartbeat: 0.35 s at the 0.1 s producer
+      // period tolerates two lost heartbeats in a row. The shipped 0.25 s tolerates one, and at
+      // 1 % loss two in a row (1e-4 a period) faulted about one run in 20 of this test (CI).
+      c.bus.heartbeat_timeout = 0.35;
     };
   };
   // 12 s each when the machine is free; the timeout leaves room for a loaded one.
   const auto lossy = run_with("d_drop1", set(0.01), 30, 120.0);
   const auto clean = run_with("d_drop0", set(0.0), 30, 120.0);
-  ASSERT_EQ(lossy.reports.size(), 30U) << daemon::to_string(lossy.state);
-  ASSERT_EQ(clean.reports.size(), 30U) << daemon::to_string(clean.state);
+  ASSERT_EQ(lossy.reports.size(), 30U)
+      << daemon::to_string(lossy.state) << ": " << daemon::to_string(lossy.reason);
+  ASSERT_EQ(clean.reports.size(), 30U)
+      << daemon::to_string(clean.state) << ": " << daemon::to_string(clean.reason);
   EXPECT_EQ(lossy.state, Lifecycle::finished);
   EXPECT_GT(lossy.missing, 30U * 2U * 201U / 200U) << "about 1 % of 2 x 201 samples per trial";
   // Lost frames count as missing. Rejections as impossible jumps: none when the machine is free;
