@@ -101,6 +101,11 @@ void log_event(const daemon::Event& e, const daemon::DaemonConfig& c) {
         spdlog::error(
             "FAULT in trial {}: {}{} (error code 0x{:04X}); drives quick-stopped and disabled",
             e.trial, daemon::to_string(e.reason), axis, e.code);
+      } else if (e.reason == daemon::FaultReason::heartbeat_lost) {
+        spdlog::error(
+            "FAULT in trial {}: {}{} (none for {:.3f} s, timeout {} s); drives quick-stopped and "
+            "disabled",
+            e.trial, daemon::to_string(e.reason), axis, e.value, c.bus.heartbeat_timeout);
       } else if (e.reason == daemon::FaultReason::following_error) {
         spdlog::error("FAULT in trial {}: {}{} ({:.4f} m); drives quick-stopped and disabled",
                       e.trial, daemon::to_string(e.reason), axis, e.value);

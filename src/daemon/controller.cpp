@@ -249,12 +249,15 @@ void Controller::loop_main() {
   const auto period_ns = static_cast<std::int64_t>(std::llround(cfg_.trial.period * 1e9));
   std::int64_t next = runtime::monotonic_ns();
   wait_since_ns_ = next;
+  bool overran = false;
   while (phase_ != Phase::stopping) {
     next += period_ns;
     runtime::sleep_until_ns(next);
     const std::int64_t woke = runtime::monotonic_ns();
     stats_.wakeup.add(woke - next);
-    tick(woke);
+    // This loop did not run for a period or more (woke a tick late, or the last tick overran):
+    // the heartbeat consumer gives a timeout found now one more tick (CanMaster::check_heartbeats).
+    tick(woke, overran || woke - next > period_ns);
     const std::int64_t end = runtime::monotonic_ns();
     const std::int64_t exec = end - woke;
     stats_.exec_sum_ns.fetch_add(exec, std::memory_order_relaxed);
@@ -267,20 +270,23 @@ void Controller::loop_main() {
       // Missed at least one deadline: count it and re-anchor rather than burst to catch up.
       stats_.overruns.fetch_add(1, std::memory_order_relaxed);
       next = end - period_ns / 2;
+      overran = true;
+    } else {
+      overran = false;
     }
   }
   loop_done_.store(true, std::memory_order_release);
   handed_.release();  // wake the learner so that it sees the end
 }
 
-void Controller::tick(std::int64_t now_ns) {
+void Controller::tick(std::int64_t now_ns, bool after_stall) {
   const double now_s = static_cast<double>(now_ns) * 1e-9;
   master_.poll(now_s);
   // The master's own counters (loop thread only), published for the slow side.
   stats_.rejected_frames.store(master_.rejected_frames(), std::memory_order_relaxed);
   stats_.late_replies.store(master_.late_replies(), std::memory_order_relaxed);
   // While connecting, a node's heartbeat may not have started yet (the bring-up times it out).
-  if (phase_ != Phase::connecting) master_.check_heartbeats(now_s);
+  if (phase_ != Phase::connecting) master_.check_heartbeats(now_s, after_stall);
   if (stop_requested_.load(std::memory_order_acquire)) {
     // Finish here (the sample in progress is complete: every tick is one whole sample).
     if (phase_ == Phase::running && hooks_.trial_finished != nullptr) hooks_.trial_finished();
@@ -298,7 +304,7 @@ void Controller::tick(std::int64_t now_ns) {
   if (phase_ != Phase::fault) {
     if (master_.faulted()) {
       const auto& f = master_.fault();
-      enter_fault(from_master(f.fault), f.axis, f.emcy_code, 0.0);
+      enter_fault(from_master(f.fault), f.axis, f.emcy_code, f.silence);
       return;
     }
     if (learner_fault_.load(std::memory_order_acquire)) {

@@ -55,7 +55,7 @@ int CanMaster::axis_of(unsigned node) const noexcept {
 
 void CanMaster::raise(MasterFault f, int axis, std::uint16_t code, std::uint8_t reg) noexcept {
   if (fault_.fault != MasterFault::none) return;  // the first fault is the reason
-  fault_ = {f, axis, code, reg};
+  fault_ = {f, axis, code, reg, 0.0};
 }
 
 void CanMaster::poll(double now) noexcept {
@@ -100,10 +100,20 @@ void CanMaster::poll(double now) noexcept {
   if (bs == can::BusState::error_passive) raise(MasterFault::error_passive, -1);
 }
 
-void CanMaster::check_heartbeats(double now) noexcept {
+void CanMaster::check_heartbeats(double now, bool after_stall) noexcept {
+  const bool grace = after_stall && !heartbeat_deferred_;
+  heartbeat_deferred_ = false;
   for (std::size_t j = 0; j < axes_count_; ++j) {
-    if (now - last_heartbeat_[j] > config_.heartbeat_timeout)
+    const double silence = now - last_heartbeat_[j];
+    if (silence <= config_.heartbeat_timeout) continue;
+    if (grace) {
+      heartbeat_deferred_ = true;  // judged at the next call, whatever its timing
+      continue;
+    }
+    if (fault_.fault == MasterFault::none) {
       raise(MasterFault::heartbeat_lost, static_cast<int>(j));
+      fault_.silence = silence;
+    }
   }
 }
 
@@ -160,6 +170,7 @@ void CanMaster::begin_bring_up(double now, double timeout) noexcept {
   bring_up_timeout_ = timeout;
   last_nmt_ = -1.0;
   running_ = false;
+  heartbeat_deferred_ = false;
   for (std::size_t j = 0; j < axes_count_; ++j) last_heartbeat_[j] = now;
 }
 

@@ -108,6 +108,54 @@ TEST(DriveProtocol, StoppedHeartbeatIsDetectedWithinThreePeriods) {
       << "detected " << detected - last << " s after the last heartbeat";
 }
 
+// After a stall of the loop itself, what arrived meanwhile may not be delivered yet: a timeout
+// found on the first tick after it is judged again one tick later, and a heartbeat delivered in
+// between clears it. Never two graces in a row, and none on a tick that came on time.
+TEST(DriveProtocol, AHeartbeatTimeoutFoundJustAfterAStallIsJudgedOneTickLater) {
+  const DriveSimFile file = default_file();
+  can::InMemoryBus bus(64);
+  auto master_ep = bus.connect();
+  auto drive_ep = bus.connect();
+  CanMaster master(*master_ep, test::master_config(file.config, 0.25));
+  namespace co = can::canopen;
+  const auto heartbeat = [&](int axis) {
+    const auto node =
+        static_cast<std::uint8_t>(file.config.axes[static_cast<std::size_t>(axis)].node);
+    ASSERT_FALSE(
+        drive_ep->send(co::encode(co::Heartbeat{co::NodeId(node), co::NmtState::operational})));
+  };
+
+  master.begin_bring_up(10.0, 5.0);  // the consumer's clock starts: last heartbeat 10.0 s
+  master.check_heartbeats(10.2);
+  EXPECT_FALSE(master.faulted()) << "within the timeout";
+
+  // The loop stalled 0.4 s; the drives' heartbeats arrive only after its first tick.
+  master.poll(10.6);
+  master.check_heartbeats(10.6, true);
+  EXPECT_FALSE(master.faulted()) << "a timeout found just after a stall waits one tick";
+  heartbeat(0);
+  heartbeat(1);
+  master.poll(10.605);
+  master.check_heartbeats(10.605, false);
+  EXPECT_FALSE(master.faulted()) << "the heartbeats delivered after the stall count";
+
+  // Silent drives: late at two ticks in a row is judged at the second.
+  master.check_heartbeats(10.9, true);
+  EXPECT_FALSE(master.faulted());
+  master.check_heartbeats(10.91, true);
+  ASSERT_TRUE(master.faulted()) << "no two graces in a row";
+  EXPECT_EQ(master.fault().fault, MasterFault::heartbeat_lost);
+  EXPECT_EQ(master.fault().axis, 0);
+  EXPECT_NEAR(master.fault().silence, 10.91 - 10.605, 1e-9);
+
+  // On time: no grace at all.
+  CanMaster on_time(*master_ep, test::master_config(file.config, 0.25));
+  on_time.begin_bring_up(10.0, 5.0);
+  on_time.check_heartbeats(10.26);
+  ASSERT_TRUE(on_time.faulted());
+  EXPECT_NEAR(on_time.fault().silence, 0.26, 1e-9);
+}
+
 TEST(DriveProtocol, EmcySurfacesAsAFaultWithItsErrorCode) {
   DriveSimFile file = default_file();
   file.config.faults.emcy_trial = 1;

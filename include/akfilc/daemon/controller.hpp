@@ -94,7 +94,8 @@ struct Event {
   std::int32_t trial = -1;
   std::int32_t axis = -1;
   std::uint16_t code = 0;  ///< EMCY error code
-  double value = 0.0;      ///< e.g. the following error [m], the bad-sample fraction
+  double value =
+      0.0;  ///< the following error [m], the heartbeat's silence [s], the bad-sample fraction
   runtime::RealtimeResult rt{};
 };
 
@@ -231,7 +232,7 @@ class Controller {
 
   void loop_main();
   void learner_main(std::int64_t first_trial);
-  void tick(std::int64_t now_ns);
+  void tick(std::int64_t now_ns, bool after_stall);
   void begin_trial();
   void running_tick(double now_s);
   void end_trial();

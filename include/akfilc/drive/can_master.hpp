@@ -64,6 +64,7 @@ struct FaultReport {
   int axis = -1;
   std::uint16_t emcy_code = 0;
   std::uint8_t emcy_register = 0;
+  double silence = 0.0;  ///< heartbeat_lost: s since the node's last heartbeat, when judged
 };
 
 class CanMaster {
@@ -102,7 +103,13 @@ class CanMaster {
   /// SYNC with the CiA 301 counter (1..240, cyclic); only TPDO1 echoing it is fresh feedback.
   void send_sync() noexcept;
   /// Heartbeat consumer: faults a node whose heartbeat is older than the timeout.
-  void check_heartbeats(double now) noexcept;
+  /// `after_stall`: the caller itself did not run on time before this call (its tick came late).
+  /// A timeout found then is judged once more at the next call instead, since what arrived
+  /// during the stall may not have been delivered yet: the loop, at the highest priority, runs
+  /// before the kernel's CAN receive path (an IRQ thread under PREEMPT_RT) and before a drive
+  /// simulator on the same machine catch up. One call of grace per stall, never two in a row:
+  /// a loop that is late at every tick is judged at every other one.
+  void check_heartbeats(double now, bool after_stall = false) noexcept;
   const AxisFeedback& feedback(std::size_t axis) const noexcept { return feedback_[axis]; }
   /// Clears the fresh flags (call once the tick has used the feedback).
   void take_feedback() noexcept;
@@ -134,6 +141,7 @@ class CanMaster {
   std::array<AxisFeedback, kMaxAxes> feedback_{};
   std::array<double, kMaxAxes> last_heartbeat_{};
   std::array<bool, kMaxAxes> heartbeat_seen_{};
+  bool heartbeat_deferred_ = false;  ///< the last check found a timeout and gave it grace
   can::canopen::Decoder decoder_;
   FaultReport fault_;
   std::uint64_t clamped_ = 0;
