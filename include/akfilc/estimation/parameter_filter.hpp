@@ -147,15 +147,15 @@ class ArxParameterFilter {
   /// Writes the raw state to out[0..state_size()) (no allocation: for the real-time loop).
   void write_state(double* out) const {
     Eigen::Map<Vec>{out} = theta_;
-    Eigen::Map<Mat>{out + NP} = P_;
-    Eigen::Map<Vec>{out + NP + NP* NP} = qth_;
-    out[state_size() - 1] = reps_;
+    Eigen::Map<Mat>{out + kP} = P_;
+    Eigen::Map<Vec>{out + kQ} = qth_;
+    out[kR] = reps_;
   }
   void read_state(const double* in) {
     theta_ = Eigen::Map<const Vec>(in);
-    P_ = Eigen::Map<const Mat>(in + NP);
-    qth_ = Eigen::Map<const Vec>(in + NP + NP * NP);
-    reps_ = in[state_size() - 1];
+    P_ = Eigen::Map<const Mat>(in + kP);
+    qth_ = Eigen::Map<const Vec>(in + kQ);
+    reps_ = in[kR];
   }
 
   const Vec& theta() const { return theta_; }
