@@ -215,9 +215,9 @@ void Controller::enter_fault(FaultReason r, int axis, std::uint16_t code, double
   after_connecting_ = phase_ == Phase::resetting ? Phase::resetting : Phase::wait_input;
   master_.quick_stop();
   master_.disable();
-  if (phase_ == Phase::running && hooks_.trial_finished != nullptr) hooks_.trial_finished();
+  if (in_trial() && hooks_.trial_finished != nullptr) hooks_.trial_finished();
   // The trial in progress is not learned from: the filter goes back to its trial-start state.
-  if (phase_ == Phase::running) {
+  if (in_trial()) {
     for (std::size_t j = 0; j < n_axes_; ++j)
       estimators_[j].parameter_filter().read_state(snapshot_[j].data());
   }
@@ -289,8 +289,8 @@ void Controller::tick(std::int64_t now_ns, bool after_stall) {
   if (phase_ != Phase::connecting) master_.check_heartbeats(now_s, after_stall);
   if (stop_requested_.load(std::memory_order_acquire)) {
     // Finish here (the sample in progress is complete: every tick is one whole sample).
-    if (phase_ == Phase::running && hooks_.trial_finished != nullptr) hooks_.trial_finished();
-    if (phase_ == Phase::running) {
+    if (in_trial() && hooks_.trial_finished != nullptr) hooks_.trial_finished();
+    if (in_trial()) {
       for (std::size_t j = 0; j < n_axes_; ++j)
         estimators_[j].parameter_filter().read_state(snapshot_[j].data());
     }
@@ -374,6 +374,8 @@ void Controller::tick(std::int64_t now_ns, bool after_stall) {
       }
       break;
     case Phase::homing:
+      homing_tick();
+      break;
     case Phase::stopping:
       break;
   }
@@ -547,9 +549,18 @@ void Controller::begin_trial() {
   }
   set_state(Lifecycle::homing, trial_);
   master_.home(static_cast<double>(runtime::monotonic_ns()) * 1e-9);
-  master_.send_sync();  // SYNC #0: the drives report y(0)
   overruns_at_start_ = stats_.overruns.load(std::memory_order_relaxed);
   k_ = 0;
+  // SYNC #0 goes out at the next tick (homing_tick), not right behind the home command: a drive
+  // that took SYNC #0 before its home command would answer it from where the last trial ended and
+  // run the whole trial one sample behind (seen over vcan under load: y(0) of the last trial's end,
+  // y(1) rejected as a jump of 2 cm). A period later the home command has long been delivered.
+  phase_ = Phase::homing;
+}
+
+void Controller::homing_tick() {
+  master_.take_feedback();  // a late reply to the last trial's final SYNC is not y(0)
+  master_.send_sync();      // SYNC #0: the drives report y(0)
   phase_ = Phase::running;
   set_state(Lifecycle::running, trial_);
 }

@@ -234,7 +234,10 @@ class Controller {
   void learner_main(std::int64_t first_trial);
   void tick(std::int64_t now_ns, bool after_stall);
   void begin_trial();
+  void homing_tick();
   void running_tick(double now_s);
+  /// From begin_trial (the home command) to end_trial: the trial hooks and the filter snapshot.
+  bool in_trial() const { return phase_ == Phase::homing || phase_ == Phase::running; }
   void end_trial();
   bool at_home_waiting(std::int64_t now_ns);
   void reset_learning_on_learner(TrialSlot& handed, std::int64_t& trial,
