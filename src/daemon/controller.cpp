@@ -374,7 +374,7 @@ void Controller::tick(std::int64_t now_ns, bool after_stall) {
       }
       break;
     case Phase::homing:
-      homing_tick();
+      homing_tick(now_ns);
       break;
     case Phase::stopping:
       break;
@@ -549,16 +549,22 @@ void Controller::begin_trial() {
   }
   set_state(Lifecycle::homing, trial_);
   master_.home(static_cast<double>(runtime::monotonic_ns()) * 1e-9);
+  home_sent_ns_ = runtime::monotonic_ns();  // after the sends
   overruns_at_start_ = stats_.overruns.load(std::memory_order_relaxed);
   k_ = 0;
-  // SYNC #0 goes out at the next tick (homing_tick), not right behind the home command: a drive
+  // SYNC #0 goes out at a later tick (homing_tick), not right behind the home command: a drive
   // that took SYNC #0 before its home command would answer it from where the last trial ended and
   // run the whole trial one sample behind (seen over vcan under load: y(0) of the last trial's end,
-  // y(1) rejected as a jump of 2 cm). A period later the home command has long been delivered.
+  // y(1) rejected as a jump of 2 cm).
   phase_ = Phase::homing;
 }
 
-void Controller::homing_tick() {
+void Controller::homing_tick(std::int64_t now_ns) {
+  // At least half a period after the home command: the tick after a late one can follow it
+  // within a fraction of a millisecond (0.42 ms seen over vcan), so the next tick alone is not
+  // enough; half a period is ample for the home command to be delivered.
+  const auto half_period_ns = static_cast<std::int64_t>(std::llround(cfg_.trial.period * 0.5e9));
+  if (now_ns - home_sent_ns_ < half_period_ns) return;
   master_.take_feedback();  // a late reply to the last trial's final SYNC is not y(0)
   master_.send_sync();      // SYNC #0: the drives report y(0)
   phase_ = Phase::running;

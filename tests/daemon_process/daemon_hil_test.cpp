@@ -13,6 +13,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <signal.h>
 #include <sstream>
 #include <string>
@@ -24,6 +25,7 @@
 #include <akfilc/can/canopen.hpp>
 #include <akfilc/can/frame.hpp>
 #include <akfilc/daemon/config.hpp>
+#include <akfilc/drive/drive_sim.hpp>
 #include <akfilc/experiment/runner.hpp>
 #include <akfilc/persistence/state_file.hpp>
 
@@ -225,10 +227,18 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
 
   // The candump log (kept as an artifact) decodes with the documented mapping.
   std::ifstream in(dump);
+  const auto seconds = [](can::FrameClock::time_point t) {
+    return std::chrono::duration<double>(t.time_since_epoch()).count();
+  };
   can::canopen::Decoder decoder;
   std::size_t syncs = 0, tpdo = 0, rpdo = 0, heartbeats = 0, frames = 0;
   bool quick_stopped[2] = {false, false};
   bool disabled[2] = {false, false};
+  // Each trial's home command (controlword bit 4) and the SYNC after it, a period apart (the
+  // loop sends SYNC #0 at the tick after homing): closest seen, and how many homes were seen.
+  double home_at = -1.0;  // s; < 0: no home command since the last SYNC
+  double closest_home_to_sync = 1e9;
+  std::size_t homes = 0;
   for (std::string line; std::getline(in, line);) {
     ++frames;
     const auto frame = can::parse_frame(line);
@@ -238,10 +248,18 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
     if (r.get<can::canopen::Sync>()) {
       ++syncs;
       quick_stopped[0] = quick_stopped[1] = disabled[0] = disabled[1] = false;
+      if (home_at >= 0.0 && frame->timestamp)
+        closest_home_to_sync = std::min(closest_home_to_sync, seconds(*frame->timestamp) - home_at);
+      home_at = -1.0;
     }
     if (const auto* p = r.get<can::canopen::Rpdo1>();
         p != nullptr && p->node.value() >= 1 && p->node.value() <= 2) {
       const std::size_t n = p->node.value() - 1U;
+      if ((p->controlword & drive::kControlwordHome) != 0) {
+        ++homes;
+        // the last axis's home command before the SYNC
+        if (frame->timestamp) home_at = seconds(*frame->timestamp);
+      }
       if (p->controlword == 0x0002) quick_stopped[n] = true;
       if (p->controlword == 0x0000 && quick_stopped[n]) disabled[n] = true;
     }
@@ -255,6 +273,15 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
   EXPECT_GE(tpdo, 2 * 9 * kSamples / 10);
   EXPECT_GE(rpdo, 2 * 9 * kSamples / 10);
   EXPECT_GT(heartbeats, 20U);
+  // Homing: SYNC #0 never right behind the home commands, where a drive could take it first
+  // and run the trial one sample behind: the loop sends it at the first tick at least half a
+  // period after them.
+  EXPECT_GE(homes, kTrials) << "the home commands of most trials, both axes";
+  std::printf("home command to SYNC #0: at least %.2f ms (%zu home commands)\n",
+              closest_home_to_sync * 1e3, homes);
+  // The loop waits 5 ms; the kernel stamps of the two frames can shift by a stall of the VM, so
+  // 2 ms here. Sent in the same tick they were microseconds apart, and 0.42 ms at the next tick.
+  EXPECT_GE(closest_home_to_sync, 0.002) << "SYNC #0 must come half a period after homing";
   // The stop command: after the last SYNC, quick stop (0x0002) and disable voltage (0x0000) to
   // both drives.
   EXPECT_TRUE(quick_stopped[0] && quick_stopped[1] && disabled[0] && disabled[1])

@@ -234,7 +234,7 @@ class Controller {
   void learner_main(std::int64_t first_trial);
   void tick(std::int64_t now_ns, bool after_stall);
   void begin_trial();
-  void homing_tick();
+  void homing_tick(std::int64_t now_ns);
   void running_tick(double now_s);
   /// From begin_trial (the home command) to end_trial: the trial hooks and the filter snapshot.
   bool in_trial() const { return phase_ == Phase::homing || phase_ == Phase::running; }
@@ -269,6 +269,7 @@ class Controller {
   std::int64_t trial_ = 0;
   int k_ = 0;
   std::int64_t wait_since_ns_ = 0;
+  std::int64_t home_sent_ns_ = 0;  ///< when begin_trial sent the home command (monotonic)
   bool late_reported_ = false;
   std::uint64_t overruns_at_start_ = 0;
   std::array<double, drive::kMaxAxes> u_now_{};
