@@ -764,7 +764,8 @@ void Controller::learner_main(std::int64_t first_trial) {
         for (int p = 0; p < np; ++p) {
           ar.theta.push_back(a.filter_end[static_cast<std::size_t>(p)]);
           // P is stored column-major after theta: its diagonal is at np + p (np + 1).
-          const double var = a.filter_end[static_cast<std::size_t>(np + p * (np + 1))];
+          const auto n = static_cast<std::size_t>(np);
+          const double var = a.filter_end[n + static_cast<std::size_t>(p) * (n + 1)];
           ar.theta_std.push_back(std::sqrt(std::max(var, 0.0)));
         }
         rep.predictor.push_back(out.predictor);
