@@ -69,8 +69,10 @@ if(AKFILC_BUILD_FUZZERS)
 endif()
 # --- end fuzzing -------------------------------------------------------------------------------
 
+include(src/apps/version.cmake)  # AKFILC_GIT_REVISION, for --version
 add_subdirectory(src)
 add_subdirectory(systemd)
+add_subdirectory(share)  # man pages, bash completion
 
 if(AKFILC_BUILD_TESTS)
   enable_testing()
@@ -84,5 +86,6 @@ endif()
 # -DCMAKE_INSTALL_PREFIX=/usr (its configuration then lands in /etc/akf-ilc, and akf-ilcd's
 # compiled-in default is /etc/akf-ilc/akf-ilcd.yaml): see tools/package/Packaging.cmake.
 include(tools/package/Install.cmake)
+include(tools/package/Library.cmake)  # the embeddable core: find_package(akfilc)
 include(tools/package/Packaging.cmake)
 # --- end installation and Debian package -------------------------------------------------------

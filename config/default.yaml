@@ -59,12 +59,13 @@ trial:
   autostart: true                  # false: bring the drives up and wait at home for a start command
   when_done: exit                  # after the trials: exit, or idle (wait at home for a start command)
   on_fault: exit                   # exit (status 3), or wait (drives disabled) for akf-ilc-ctl reset-fault
+  on_persist_failure: continue     # the learned state cannot be written: continue (exit 4 at the end), or pause at home until it can
 
 learning:
   q: 1000                          # Q = q I, tracking weight
   rho: 1.0e-3                      # R = rho I, input-change weight
   solver: riccati                  # riccati (O(N)) or dense (O(N^3))
-  predictor: auto                  # hold, trend or auto (README: "How auto decides")
+  predictor: auto                  # hold, trend or auto (docs/experiment.md: "How auto decides")
   error_source: measured           # measured (e = r - y) or filtered (the state filter's y^)
   min_update_fraction: 0.25        # estimate used only if the filter updated on this fraction
   filter:                          # parameter AKF (spec 5a); the keys of scenario files
@@ -94,8 +95,8 @@ learning:
     rate0_std: 0.01                # trend: initial rate std per trial
     rate0_offset_std: 1.0e-4
     forgetting: 0.9                # auto: weight of the past in the scores
-    switch_on: 0.5                 # auto: trend below this fraction of hold's score
-    switch_off: 0.8                # auto: back to hold above this fraction
+    switch_on: 0.8                 # auto: a more extrapolating candidate below this fraction of the current one's score
+    switch_off: 0.95               # auto: a less extrapolating one below 1/switch_off of it
     min_evidence: 3                # auto: scored trials before trend may be chosen
   divergence:                      # divergence guard (spec 7)
     enabled: true

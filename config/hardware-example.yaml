@@ -1,37 +1,40 @@
 # akf-ilcd on real CANopen CiA 402 drives on can0: an EXAMPLE to copy and edit, not to run as is.
-# Before the first trial, measure and set every value marked MEASURE; docs/configuration.md has
-# the full reference and the drive-side settings (node ids, PDO mapping, heartbeat, units).
+# Every value that reads "MEASURE ..." is this machine's own: akf-ilcd refuses the file until each
+# is replaced by the measured value (--check-config lists them all with their lines and what to
+# measure). docs/configuration.md has the full reference and the drive-side settings.
 #   ip link set can0 up type can bitrate 1000000
-#   akf-ilcd --check-config /etc/akf-ilc/gantry.yaml     (exit 0: valid; 2: names file:line: key)
+#   akf-ilcd --check-config /etc/akf-ilc/akf-ilcd.yaml   (exit 0: valid; 2: names file:line: key)
 machine_id: gantry-1               # unique per machine: it names logs and status topics
 state_dir: /var/lib/akf-ilc        # learned state (absolute: systemd's working directory is /)
 
 axes:
   - name: X
-    node: 1                        # the drive's node id (drive setting; 1..127, unique on the bus)
-    position_step: 1.0e-6          # MEASURE: metres per count of 0x6064 (screw pitch / counts per rev)
-    command_step: 1.0e-5           # MEASURE: plant-input units per count of 0x2000 (drive manual)
-    u_max: 200                     # input clamp: start well below what the axis can take; raise later
-    following_error_max: 0.005     # m: quick stop beyond this; a few mm is a sane first limit
+    node: MEASURE the X drive's node id, as set on the drive (1..127, unique on the bus)
+    position_step: MEASURE metres per count of 0x6064 (screw pitch / encoder counts per rev)
+    command_step: MEASURE plant-input units per count of 0x2000 (the drive's manual)
+    u_max: MEASURE the input clamp; start well below what the axis can take (e.g. 200), raise later
+    following_error_max: MEASURE metres of following error before a quick stop (a few mm at first)
     max_step: 0.01                 # m per sample: above the reference's fastest step (6.3 mm on X)
-    x0: 0.0                        # homed position [m]; the reference must start here
-    model:                         # MEASURE: identify the axis (step or PRBS test at this period)
-      numerator: [0.000691]        # y(k+1) = a y(k) + b u(k): numerator [b], denominator [1, -a]
-      denominator: [1, -0.9324]    # must be stable (|a| < 1)
+    x0: MEASURE the homed position in metres; the reference must start there (the paper's 0.0)
+    model:                         # identify the axis (step or PRBS test at trial.period)
+      # y(k+1) = a y(k) + b u(k): numerator [b], denominator [1, -a]; stable (|a| < 1). The
+      # paper's X axis was [0.000691] and [1, -0.9324].
+      numerator: MEASURE the identified numerator [b] (a list)
+      denominator: MEASURE the identified denominator [1, -a] (a list)
       na: 1                        # raise to 2 or 3 only if a first-order fit is poor
       nb: 1
       offset: 0.0                  # sensor offset [m], if known
   - name: Y
-    node: 2
-    position_step: 1.0e-6          # MEASURE
-    command_step: 1.0e-5           # MEASURE
-    u_max: 200
-    following_error_max: 0.005
+    node: MEASURE the Y drive's node id, as set on the drive (1..127, unique on the bus)
+    position_step: MEASURE metres per count of 0x6064
+    command_step: MEASURE plant-input units per count of 0x2000
+    u_max: MEASURE the input clamp (e.g. 200 at first)
+    following_error_max: MEASURE metres of following error before a quick stop
     max_step: 0.01
-    x0: 0.02                       # the paper reference's Y starts at 0.02 m
-    model:                         # MEASURE
-      numerator: [0.000980]
-      denominator: [1, -0.9608]
+    x0: MEASURE the homed position in metres (the paper reference's Y starts at 0.02)
+    model:                         # the paper's Y axis: [0.000980] and [1, -0.9608]
+      numerator: MEASURE the identified numerator [b] (a list)
+      denominator: MEASURE the identified denominator [1, -a] (a list)
       na: 1
       nb: 1
       offset: 0.0
@@ -54,6 +57,8 @@ trial:
   when_done: idle                  # after a start N, wait at home for the next command
   on_fault: wait                   # in Fault, drives disabled: wait for `akf-ilc-ctl reset-fault`
                                    # (or stop); exit: status 3 and systemd restarts the daemon
+  on_persist_failure: continue     # state_dir full or read-only: counted, on DDS and STATUS=, exit 4;
+                                   # pause: hold at home, retrying, until the state can be written
 
 learning:
   q: 1000                          # tracking weight; lower q for gentler updates on a new machine

@@ -16,6 +16,8 @@ axes:
     following_error_max: 0.3       # m: quick stop, Fault
     max_step: 0.01                 # m per sample: a larger change is rejected
     x0: 0.0                        # homed position [m] (the scenario plant's x0)
+    eds: eds/akf-ilc-drive-sim.eds # --check-config: every object akf-ilcd writes is in it
+    identity: {vendor_id: 0x00000A1F, product_code: 0x00000402}  # checked against 0x1018
     model:                         # the controller's nominal model
       numerator: [0.000691]        # Gx(z) = 0.000691 / (z - 0.9324)
       denominator: [1, -0.9324]
@@ -30,6 +32,8 @@ axes:
     following_error_max: 0.3
     max_step: 0.01
     x0: 0.02
+    eds: eds/akf-ilc-drive-sim.eds
+    identity: {vendor_id: 0x00000A1F, product_code: 0x00000402}
     model:
       numerator: [0.000980]        # Gy(z) = 0.000980 / (z - 0.9608)
       denominator: [1, -0.9608]
@@ -41,7 +45,8 @@ bus:
   backend: socketcan
   interface: vcan0                 # = drive-sim.yaml interface
   heartbeat_timeout: 0.25          # s; drive-sim sends one every 0.1 s
-  bring_up_timeout: 5.0            # s to Operation enabled
+  bring_up_timeout: 5.0            # s to commission the drives by SDO and reach Operation enabled
+  heartbeat_period: 0.1            # s, written to each drive's 0x1017
 
 trial:
   samples: 200                     # N

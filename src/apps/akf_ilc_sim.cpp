@@ -5,10 +5,12 @@
 //
 // Exit status: 0 done, 2 bad command line or scenario (nothing is written), 1 other failures.
 
+#include <algorithm>
+#include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
-#include <getopt.h>
 #include <iostream>
 #include <mutex>
 #include <sstream>
@@ -17,22 +19,29 @@
 #include <vector>
 
 #include "cli.hpp"
-#include <akfilc/config/yaml_reader.hpp>
+#include "config_exit.hpp"
 #include <akfilc/experiment/report.hpp>
 #include <akfilc/experiment/runner.hpp>
-#include <akfilc/experiment/scenario.hpp>
+#include <akfilc/simulation/scenario.hpp>
 
 namespace {
 
 constexpr const char* kUsage =
     "usage: akf-ilc-sim SCENARIO.yaml --out DIR [--methods LIST] [--trials N] [--seed S]\n"
     "                   [--sweep Q1,Q2,...] [--quiet]\n"
-    "  --methods  comma-separated: pid, norm-ilc, akf-hold, akf-trend, akf-auto, oracle\n"
+    "  --out DIR  where the CSV files go (required)\n"
+    "  --methods  comma-separated: pid, norm-ilc, akf-hold, akf-trend, akf-auto, akf-auto-wt,\n"
+    "             oracle\n"
     "             (default: the first five; with --sweep: akf-auto)\n"
     "  --trials   number of trials (default: the scenario's, 50 in the shipped ones)\n"
     "  --seed     seed of the noise streams (default: the scenario's)\n"
     "  --sweep    run once per value of the tracking weight q (the paper's Fig. 3)\n"
-    "  --quiet    no per-trial progress\n";
+    "  --quiet    no per-trial progress\n"
+    "  --help     this text\n"
+    "  --version  the version and the git revision it was built from\n"
+    "Runs the offline experiment of SCENARIO.yaml (config/scenarios/): every method on the same\n"
+    "simulated plants and noise, writing the per-trial MAE and the traces as CSV to DIR.\n"
+    "Exit status: 0 done; 2 bad command line or scenario; 1 anything else.\n";
 
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
@@ -44,20 +53,7 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
-[[noreturn]] void usage_error(const std::string& what) {
-  akfilc::apps::usage_exit("akf-ilc-sim", what, kUsage);
-}
-
-long parse_long(const char* s, const char* what, long lo, long hi) {
-  char* end = nullptr;
-  errno = 0;
-  const long v = std::strtol(s, &end, 10);
-  if (errno != 0 || end == s || *end != '\0' || v < lo || v > hi) {
-    usage_error(std::string(what) + ": expected a whole number in [" + std::to_string(lo) + ", " +
-                std::to_string(hi) + "], got '" + s + "'");
-  }
-  return v;
-}
+const akfilc::apps::Cli kCli("akf-ilc-sim", kUsage);
 
 // Runs the methods, two at a time (one per core), printing progress as trials finish.
 std::vector<akfilc::MethodRun> run_all(const akfilc::Scenario& s,
@@ -98,120 +94,142 @@ std::vector<akfilc::MethodRun> run_all(const akfilc::Scenario& s,
   return runs;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+struct SimOptions {
+  std::string scenario_path;
   std::string out_dir;
   std::string methods_arg;
   std::string sweep_arg;
   long trials = -1;
   long seed = -1;
   bool quiet = false;
-  static const option options[] = {
-      {"out", required_argument, nullptr, 'o'},    {"methods", required_argument, nullptr, 'm'},
-      {"trials", required_argument, nullptr, 't'}, {"seed", required_argument, nullptr, 's'},
-      {"sweep", required_argument, nullptr, 'w'},  {"quiet", no_argument, nullptr, 'q'},
-      {"help", no_argument, nullptr, 'h'},         {nullptr, 0, nullptr, 0}};
-  opterr = 0;
-  int c = 0;
-  while ((c = getopt_long(argc, argv, "o:m:t:s:w:qh", options, nullptr)) != -1) {
+};
+
+SimOptions parse_cli(int argc, char** argv) {
+  SimOptions o;
+  const auto on_option = [&](int c, const char* arg) {
     switch (c) {
       case 'o':
-        out_dir = optarg;
+        o.out_dir = arg;
         break;
       case 'm':
-        methods_arg = optarg;
+        o.methods_arg = arg;
         break;
       case 't':
-        trials = parse_long(optarg, "--trials", 1, 100000);
+        o.trials = kCli.whole(arg, "--trials", 1, 100000);
         break;
       case 's':
-        seed = parse_long(optarg, "--seed", 0, 0x7fffffffffffffffL);
+        o.seed = kCli.whole(arg, "--seed", 0, 0x7fffffffffffffffL);
         break;
       case 'w':
-        sweep_arg = optarg;
+        o.sweep_arg = arg;
         break;
       case 'q':
-        quiet = true;
+        o.quiet = true;
         break;
-      case 'h':
-        std::cout << kUsage;
-        return 0;
-      default:
-        usage_error(std::string("unknown or incomplete option '") + argv[optind - 1] + "'");
     }
-  }
-  if (optind != argc - 1) usage_error("expected exactly one scenario file");
-  if (out_dir.empty()) usage_error("--out DIR is required");
-  const std::string scenario_path = argv[optind];
+  };
+  const int first = kCli.options(argc, argv,
+                                 {{"out", 'o'},
+                                  {"methods", 'm'},
+                                  {"trials", 't'},
+                                  {"seed", 's'},
+                                  {"sweep", 'w'},
+                                  {"quiet", 'q', no_argument}},
+                                 on_option, "o:m:t:s:w:qh");
+  if (first != argc - 1) kCli.usage_error("expected exactly one scenario file");
+  if (o.out_dir.empty()) kCli.usage_error("--out DIR is required");
+  o.scenario_path = argv[first];
+  return o;
+}
 
+/// What a run needs: the scenario with the command line's overrides, the methods, the sweep.
+struct Plan {
   akfilc::Scenario scenario;
   std::vector<akfilc::Method> methods;
   std::vector<double> sweep;
-  try {
-    scenario = akfilc::load_scenario(scenario_path);
-    if (trials > 0) scenario.trials = static_cast<int>(trials);
-    if (seed >= 0) scenario.seed = static_cast<std::uint64_t>(seed);
-    if (trials > 0) {
-      // Re-check what depends on the number of trials (wear must not reach zero gain).
-      for (const auto& a : scenario.axes) {
-        if (1.0 - a.plant.variation.wear * (scenario.trials - 1) <= 0.0) {
-          usage_error("--trials " + std::to_string(trials) + ": the wear of axis " + a.plant.name +
-                      " would drive its gain to zero");
-        }
-      }
-    }
-    for (const auto& m : split(methods_arg)) methods.push_back(akfilc::parse_method(m));
-    for (const auto& q : split(sweep_arg)) {
-      char* end = nullptr;
-      const double v = std::strtod(q.c_str(), &end);
-      if (end == q.c_str() || *end != '\0' || !(v > 0.0) || !std::isfinite(v)) {
-        usage_error("--sweep: '" + q + "' is not a positive number");
-      }
-      sweep.push_back(v);
-    }
-  } catch (const akfilc::ConfigError& e) {
-    std::cerr << "akf-ilc-sim: " << e.what() << "\n";
-    return 2;
-  } catch (const akfilc::ReferenceError& e) {
-    std::cerr << "akf-ilc-sim: " << e.what() << "\n";
-    return 2;
-  } catch (const std::invalid_argument& e) {
-    usage_error(e.what());
-  }
-  if (methods.empty()) {
-    methods = sweep.empty() ? akfilc::default_methods()
-                            : std::vector<akfilc::Method>{akfilc::Method::akf_auto};
-  }
+};
 
-  try {
-    std::filesystem::create_directories(out_dir);
-    const std::filesystem::path dir(out_dir);
-    if (!sweep.empty()) {
-      bool header = true;
-      for (double q : sweep) {
-        akfilc::Scenario sq = scenario;
-        sq.weights.q = q;
-        std::ostringstream label;
-        label << "q=" << q << " ";
-        const auto runs = run_all(sq, methods, quiet, label.str());
-        akfilc::append_sweep_csv((dir / "sweep.csv").string(), sq, q, runs, header);
-        header = false;
-        std::cout << akfilc::summary_table(sq, runs) << "\n";
+Plan build_plan(const SimOptions& o) {
+  Plan p;
+  p.scenario = akfilc::load_scenario(o.scenario_path);
+  if (o.trials > 0) p.scenario.trials = static_cast<int>(o.trials);
+  if (o.seed >= 0) p.scenario.seed = static_cast<std::uint64_t>(o.seed);
+  if (o.trials > 0) {
+    // Re-check what depends on the number of trials (wear must not reach zero gain).
+    for (const auto& a : p.scenario.axes) {
+      if (1.0 - a.plant.variation.wear * (p.scenario.trials - 1) <= 0.0) {
+        kCli.usage_error("--trials " + std::to_string(o.trials) + ": the wear of axis " +
+                         a.plant.name + " would drive its gain to zero");
       }
-      std::cout << "wrote " << (dir / "sweep.csv").string() << "\n";
-      return 0;
     }
-    const auto runs = run_all(scenario, methods, quiet, "");
-    akfilc::write_trials_csv((dir / "trials.csv").string(), scenario, runs);
-    akfilc::write_traces_csv((dir / "traces.csv").string(), scenario, runs);
-    akfilc::write_summary_csv((dir / "summary.csv").string(), scenario, runs);
-    std::cout << akfilc::summary_table(scenario, runs);
-    std::cout << "wrote " << (dir / "trials.csv").string() << ", traces.csv, summary.csv\n";
-    for (const auto& r : runs) {
-      if (r.diverged) return 3;
+  }
+  for (const auto& m : split(o.methods_arg)) p.methods.push_back(akfilc::parse_method(m));
+  for (const auto& q : split(o.sweep_arg)) {
+    double v = 0.0;
+    if (!akfilc::apps::parse_number(q.c_str(), v) || !(v > 0.0) || !std::isfinite(v))
+      kCli.usage_error("--sweep: '" + q + "' is not a positive number");
+    p.sweep.push_back(v);
+  }
+  if (p.methods.empty()) {
+    p.methods = p.sweep.empty() ? akfilc::default_methods()
+                                : std::vector<akfilc::Method>{akfilc::Method::akf_auto};
+  }
+  return p;
+}
+
+/// build_plan, or exit: 2 for a refused scenario, a usage error for an unknown method.
+Plan make_plan(const SimOptions& o) {
+  return akfilc::apps::load_or_exit("akf-ilc-sim", [&] {
+    try {
+      return build_plan(o);
+    } catch (const std::invalid_argument& e) {
+      kCli.usage_error(e.what());
     }
-    return 0;
+  });
+}
+
+/// --sweep: one run per q, all into sweep.csv.
+int run_sweep(const Plan& p, const std::filesystem::path& dir, bool quiet) {
+  bool header = true;
+  for (double q : p.sweep) {
+    akfilc::Scenario sq = p.scenario;
+    sq.weights.q = q;
+    std::ostringstream label;
+    label << "q=" << q << " ";
+    const auto runs = run_all(sq, p.methods, quiet, label.str());
+    akfilc::append_sweep_csv((dir / "sweep.csv").string(), sq, q, runs, header);
+    header = false;
+    std::cout << akfilc::summary_table(sq, runs) << "\n";
+  }
+  std::cout << "wrote " << (dir / "sweep.csv").string() << "\n";
+  return 0;
+}
+
+/// One run of every method; 3 if one diverged.
+int run_once(const Plan& p, const std::filesystem::path& dir, bool quiet) {
+  const auto runs = run_all(p.scenario, p.methods, quiet, "");
+  akfilc::write_trials_csv((dir / "trials.csv").string(), p.scenario, runs);
+  akfilc::write_traces_csv((dir / "traces.csv").string(), p.scenario, runs);
+  akfilc::write_summary_csv((dir / "summary.csv").string(), p.scenario, runs);
+  akfilc::write_parameters_csv((dir / "parameters.csv").string(), p.scenario, runs);
+  std::cout << akfilc::summary_table(p.scenario, runs);
+  std::cout << "wrote " << (dir / "trials.csv").string()
+            << ", traces.csv, summary.csv, parameters.csv\n";
+  for (const auto& r : runs) {
+    if (r.diverged) return 3;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const SimOptions opts = parse_cli(argc, argv);
+  const Plan plan = make_plan(opts);
+  try {
+    std::filesystem::create_directories(opts.out_dir);
+    const std::filesystem::path dir(opts.out_dir);
+    return plan.sweep.empty() ? run_once(plan, dir, opts.quiet) : run_sweep(plan, dir, opts.quiet);
   } catch (const std::exception& e) {
     std::cerr << "akf-ilc-sim: " << e.what() << "\n";
     return 1;

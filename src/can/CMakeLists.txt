@@ -6,6 +6,8 @@ add_library(akfilc_can STATIC
   in_memory_bus.cpp
   socketcan_bus.cpp
   canopen.cpp
+  sdo.cpp
+  sdo_abort.cpp
   cia402.cpp
 )
 add_library(akfilc::can ALIAS akfilc_can)

@@ -1,6 +1,7 @@
 #include <cerrno>
 #include <ctime>
 #include <poll.h>
+#include <utility>
 
 #include <akfilc/can/bus.hpp>
 
@@ -62,20 +63,24 @@ void StatusCounters::apply_error_frame(const Frame& frame) noexcept {
 }
 
 BusStatus StatusCounters::snapshot() const noexcept {
+  // Each event counter and the field it is read into, in BusStatus's order.
+  using Counter = std::atomic<std::uint64_t> StatusCounters::*;
+  static constexpr std::pair<Counter, std::uint64_t BusStatus::*> kCounters[] = {
+      {&StatusCounters::frames_sent_, &BusStatus::frames_sent},
+      {&StatusCounters::frames_received_, &BusStatus::frames_received},
+      {&StatusCounters::send_failures_, &BusStatus::send_failures},
+      {&StatusCounters::rx_dropped_, &BusStatus::rx_dropped},
+      {&StatusCounters::rx_overruns_, &BusStatus::rx_overruns},
+      {&StatusCounters::tx_overruns_, &BusStatus::tx_overruns},
+      {&StatusCounters::error_frames_, &BusStatus::error_frames},
+      {&StatusCounters::bus_off_events_, &BusStatus::bus_off_events},
+      {&StatusCounters::bus_errors_, &BusStatus::bus_errors}};
   constexpr auto r = std::memory_order_relaxed;
   BusStatus s;
   s.state = state_.load(r);
   s.tx_error_counter = tx_error_counter_.load(r);
   s.rx_error_counter = rx_error_counter_.load(r);
-  s.frames_sent = frames_sent_.load(r);
-  s.frames_received = frames_received_.load(r);
-  s.send_failures = send_failures_.load(r);
-  s.rx_dropped = rx_dropped_.load(r);
-  s.rx_overruns = rx_overruns_.load(r);
-  s.tx_overruns = tx_overruns_.load(r);
-  s.error_frames = error_frames_.load(r);
-  s.bus_off_events = bus_off_events_.load(r);
-  s.bus_errors = bus_errors_.load(r);
+  for (const auto& [from, to] : kCounters) s.*to = (this->*from).load(r);
   return s;
 }
 

@@ -1,3 +1,5 @@
+#include <utility>
+
 #include <akfilc/can/canopen.hpp>
 
 namespace akfilc::can::canopen {
@@ -121,31 +123,37 @@ Frame encode(const Tpdo1& m) noexcept {
   return f;
 }
 
-Frame encode(const Message& m) noexcept {
-  // get_if rather than std::visit, which may throw bad_variant_access: a Message is never
-  // valueless (its alternatives cannot throw), so the last line is never reached.
-  if (const auto* x = std::get_if<Nmt>(&m)) {
-    return encode(*x);
+namespace {
+
+template <std::size_t I>
+bool encode_if_held(const Message& m, Frame& f) noexcept {
+  const auto* x = std::get_if<I>(&m);
+  if (x != nullptr) {
+    f = encode(*x);
   }
-  if (const auto* x = std::get_if<Sync>(&m)) {
-    return encode(*x);
-  }
-  if (const auto* x = std::get_if<Heartbeat>(&m)) {
-    return encode(*x);
-  }
-  if (const auto* x = std::get_if<Emcy>(&m)) {
-    return encode(*x);
-  }
-  if (const auto* x = std::get_if<Rpdo1>(&m)) {
-    return encode(*x);
-  }
-  if (const auto* x = std::get_if<Tpdo1>(&m)) {
-    return encode(*x);
-  }
-  return Frame{};
+  return x != nullptr;
 }
 
-DecodeResult decode(const Frame& f) noexcept {
+// Encodes the alternative that m holds. get_if rather than std::visit, which may throw
+// bad_variant_access: a Message is never valueless (its alternatives cannot throw), so the
+// default frame is never returned.
+template <std::size_t... I>
+Frame encode_alternative(const Message& m, std::index_sequence<I...> /*unused*/) noexcept {
+  Frame f{};
+  static_cast<void>((encode_if_held<I>(m, f) || ...));
+  return f;
+}
+
+}  // namespace
+
+Frame encode(const Message& m) noexcept {
+  return encode_alternative(m, std::make_index_sequence<std::variant_size_v<Message>>{});
+}
+
+namespace {
+
+// What no message of the mapping can be, whatever its COB-ID.
+std::optional<Reject> check_format(const Frame& f) noexcept {
   if (f.error) {
     return Reject::error_frame;
   }
@@ -158,92 +166,133 @@ DecodeResult decode(const Frame& f) noexcept {
   if (f.dlc > Frame::kMaxDlc) {
     return Reject::wrong_dlc;
   }
-  // A standard frame's identifier has 11 bits. The masks below would otherwise take the low
+  // A standard frame's identifier has 11 bits. The masks of decode would otherwise take the low
   // bits of a larger value (0x1081: EMCY of node 1) for a COB-ID of the mapping.
   if (f.id > Frame::kStandardIdMask) {
     return Reject::unknown_id;
   }
+  return std::nullopt;
+}
 
-  const std::uint32_t id = f.id;
-  if (id == kNmtId) {
-    if (f.dlc != 2) {
-      return Reject::wrong_dlc;
-    }
-    if (!known_nmt_command(f.data[0])) {
-      return Reject::unknown_nmt_command;
-    }
-    Nmt m{static_cast<NmtCommand>(f.data[0]), std::nullopt};
-    if (f.data[1] != 0) {
-      m.node = NodeId::from(f.data[1]);
-      if (!m.node) {
-        return Reject::invalid_node_id;
-      }
-    }
-    return Message{m};
+DecodeResult decode_nmt(const Frame& f) noexcept {
+  if (f.dlc != 2) {
+    return Reject::wrong_dlc;
   }
-  if (id == kSyncId) {
-    if (f.dlc > 1) {
-      return Reject::wrong_dlc;
+  if (!known_nmt_command(f.data[0])) {
+    return Reject::unknown_nmt_command;
+  }
+  Nmt m{static_cast<NmtCommand>(f.data[0]), std::nullopt};
+  if (f.data[1] != 0) {
+    m.node = NodeId::from(f.data[1]);
+    if (!m.node) {
+      return Reject::invalid_node_id;
     }
-    if (f.dlc == 1 && (f.data[0] == 0 || f.data[0] > kSyncCounterMax)) {
+  }
+  return Message{m};
+}
+
+bool valid_sync_counter(std::uint8_t c) noexcept {
+  return c != 0 && c <= kSyncCounterMax;
+}
+
+DecodeResult decode_sync(const Frame& f) noexcept {
+  if (f.dlc > 1) {
+    return Reject::wrong_dlc;
+  }
+  if (f.dlc == 1 && !valid_sync_counter(f.data[0])) {
+    return Reject::bad_sync_counter;
+  }
+  return Message{Sync{f.dlc == 1 ? f.data[0] : std::uint8_t{0}}};
+}
+
+DecodeResult decode_emcy(NodeId node, const Frame& f) noexcept {
+  if (f.dlc != 8) {
+    return Reject::wrong_dlc;
+  }
+  Emcy m{node, get_u16(f, 0), f.data[2], {}};
+  for (std::size_t i = 0; i < m.manufacturer.size(); ++i) {
+    m.manufacturer[i] = f.data[3 + i];
+  }
+  return Message{m};
+}
+
+DecodeResult decode_tpdo1(NodeId node, const Frame& f) noexcept {
+  // 6 bytes, or 7 with the sample SYNC counter (0x2001).
+  if (f.dlc == kPdo1Dlc + 1) {
+    const std::uint8_t c = f.data[kPdo1Dlc];
+    if (!valid_sync_counter(c)) {
       return Reject::bad_sync_counter;
     }
-    return Message{Sync{f.dlc == 1 ? f.data[0] : std::uint8_t{0}}};
+    return Message{Tpdo1{node, get_u16(f, 0), get_i32(f, 2), c}};
   }
+  if (auto r = check_pdo_length(f)) {
+    return *r;
+  }
+  return Message{Tpdo1{node, get_u16(f, 0), get_i32(f, 2)}};
+}
 
+DecodeResult decode_rpdo1(NodeId node, const Frame& f) noexcept {
+  if (auto r = check_pdo_length(f)) {
+    return *r;
+  }
+  return Message{Rpdo1{node, get_u16(f, 0), get_i32(f, 2)}};
+}
+
+DecodeResult decode_heartbeat(NodeId node, const Frame& f) noexcept {
+  if (f.dlc != 1) {
+    return Reject::wrong_dlc;
+  }
+  if (!known_nmt_state(f.data[0])) {
+    return Reject::unknown_nmt_state;
+  }
+  return Message{Heartbeat{node, static_cast<NmtState>(f.data[0])}};
+}
+
+using NodeDecoder = DecodeResult (*)(NodeId, const Frame&) noexcept;
+
+// The decoder of a node's message by the function code of its COB-ID; nullptr outside the
+// mapping.
+NodeDecoder node_decoder(std::uint32_t function) noexcept {
+  switch (function) {
+    case kEmcyBase:
+      return decode_emcy;
+    case kTpdo1Base:
+      return decode_tpdo1;
+    case kRpdo1Base:
+      return decode_rpdo1;
+    case kHeartbeatBase:
+      return decode_heartbeat;
+    case kSdoTxBase:
+      return [](NodeId n, const Frame& f) noexcept { return detail::decode_sdo(n, false, f); };
+    case kSdoRxBase:
+      return [](NodeId n, const Frame& f) noexcept { return detail::decode_sdo(n, true, f); };
+    default:
+      return nullptr;
+  }
+}
+
+}  // namespace
+
+DecodeResult decode(const Frame& f) noexcept {
+  if (auto r = check_format(f)) {
+    return *r;
+  }
+  if (f.id == kNmtId) {
+    return decode_nmt(f);
+  }
+  if (f.id == kSyncId) {
+    return decode_sync(f);
+  }
   // The node's function code is the upper 4 bits of the 11-bit COB-ID, its id the lower 7.
-  const std::uint32_t function = id & 0x780;
-  const std::uint32_t node = id & 0x07F;
-  if (function != kEmcyBase && function != kTpdo1Base && function != kRpdo1Base &&
-      function != kHeartbeatBase) {
+  const NodeDecoder decoder = node_decoder(f.id & 0x780);
+  if (decoder == nullptr) {
     return Reject::unknown_id;
   }
-  const auto nid = NodeId::from(node);
-  if (!nid) {
+  const auto node = NodeId::from(f.id & 0x07F);
+  if (!node) {
     return Reject::invalid_node_id;
   }
-
-  switch (function) {
-    case kEmcyBase: {
-      if (f.dlc != 8) {
-        return Reject::wrong_dlc;
-      }
-      Emcy m{*nid, get_u16(f, 0), f.data[2], {}};
-      for (std::size_t i = 0; i < m.manufacturer.size(); ++i) {
-        m.manufacturer[i] = f.data[3 + i];
-      }
-      return Message{m};
-    }
-    case kTpdo1Base: {
-      // 6 bytes, or 7 with the sample SYNC counter (0x2001).
-      if (f.dlc == kPdo1Dlc + 1) {
-        const std::uint8_t c = f.data[kPdo1Dlc];
-        if (c == 0 || c > kSyncCounterMax) {
-          return Reject::bad_sync_counter;
-        }
-        return Message{Tpdo1{*nid, get_u16(f, 0), get_i32(f, 2), c}};
-      }
-      if (auto r = check_pdo_length(f)) {
-        return *r;
-      }
-      return Message{Tpdo1{*nid, get_u16(f, 0), get_i32(f, 2)}};
-    }
-    case kRpdo1Base: {
-      if (auto r = check_pdo_length(f)) {
-        return *r;
-      }
-      return Message{Rpdo1{*nid, get_u16(f, 0), get_i32(f, 2)}};
-    }
-    default: {  // heartbeat
-      if (f.dlc != 1) {
-        return Reject::wrong_dlc;
-      }
-      if (!known_nmt_state(f.data[0])) {
-        return Reject::unknown_nmt_state;
-      }
-      return Message{Heartbeat{*nid, static_cast<NmtState>(f.data[0])}};
-    }
-  }
+  return decoder(*node, f);
 }
 
 std::string_view to_string(Reject reason) noexcept {
@@ -268,6 +317,12 @@ std::string_view to_string(Reject reason) noexcept {
       return "error frame";
     case Reject::bad_sync_counter:
       return "SYNC counter outside 1..240";
+    case Reject::sdo_unknown_command:
+      return "unknown SDO command specifier";
+    case Reject::sdo_block_transfer:
+      return "SDO block transfer (not supported)";
+    case Reject::sdo_bad_segment:
+      return "SDO segment short of 7 bytes but not the last";
   }
   return "unknown reason";
 }

@@ -1,3 +1,5 @@
+#include <array>
+
 #include <akfilc/can/cia402.hpp>
 
 namespace akfilc::can::cia402 {
@@ -64,52 +66,42 @@ Command decode_controlword(std::uint16_t c, std::uint16_t previous) noexcept {
   return Command::enable_operation;  // 0xxx 1111
 }
 
+namespace {
+
+struct StateCoding {
+  State state;
+  std::uint16_t mask;
+  std::uint16_t bits;
+};
+
+// Table "state coding" of CiA 402: two masks, since bit 5 is undefined in the first four states.
+constexpr std::array<StateCoding, 8> kStateCoding = {{
+    {State::not_ready_to_switch_on, sw::kMaskWithoutQuickStop, 0x0000},
+    {State::switch_on_disabled, sw::kMaskWithoutQuickStop, 0x0040},
+    {State::fault_reaction_active, sw::kMaskWithoutQuickStop, 0x000F},
+    {State::fault, sw::kMaskWithoutQuickStop, 0x0008},
+    {State::ready_to_switch_on, sw::kMaskWithQuickStop, 0x0021},
+    {State::switched_on, sw::kMaskWithQuickStop, 0x0023},
+    {State::operation_enabled, sw::kMaskWithQuickStop, 0x0027},
+    {State::quick_stop_active, sw::kMaskWithQuickStop, 0x0007},
+}};
+
+}  // namespace
+
 std::optional<State> state_from_statusword(std::uint16_t s) noexcept {
-  // Table "state coding" of CiA 402: two masks, since bit 5 is undefined in some states.
-  switch (s & sw::kMaskWithoutQuickStop) {
-    case 0x0000:
-      return State::not_ready_to_switch_on;
-    case 0x0040:
-      return State::switch_on_disabled;
-    case 0x000F:
-      return State::fault_reaction_active;
-    case 0x0008:
-      return State::fault;
-    default:
-      break;
+  for (const StateCoding& c : kStateCoding) {
+    if ((s & c.mask) == c.bits) {
+      return c.state;
+    }
   }
-  switch (s & sw::kMaskWithQuickStop) {
-    case 0x0021:
-      return State::ready_to_switch_on;
-    case 0x0023:
-      return State::switched_on;
-    case 0x0027:
-      return State::operation_enabled;
-    case 0x0007:
-      return State::quick_stop_active;
-    default:
-      return std::nullopt;
-  }
+  return std::nullopt;
 }
 
 std::uint16_t statusword_bits(State state) noexcept {
-  switch (state) {
-    case State::not_ready_to_switch_on:
-      return 0x0000;
-    case State::switch_on_disabled:
-      return 0x0040;
-    case State::ready_to_switch_on:
-      return 0x0021;
-    case State::switched_on:
-      return 0x0023;
-    case State::operation_enabled:
-      return 0x0027;
-    case State::quick_stop_active:
-      return 0x0007;
-    case State::fault_reaction_active:
-      return 0x000F;
-    case State::fault:
-      return 0x0008;
+  for (const StateCoding& c : kStateCoding) {
+    if (c.state == state) {
+      return c.bits;
+    }
   }
   return 0;
 }

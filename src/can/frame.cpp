@@ -109,68 +109,83 @@ std::ostream& operator<<(std::ostream& os, const Frame& f) {
   return os << to_string(f);
 }
 
-std::optional<Frame> parse_frame(std::string_view text) {
-  Frame f;
-  // Optional candump -L prefix: "(seconds.micros) interface ".
+namespace {
+
+void trim_line(std::string_view& text) noexcept {
   while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) {
     text.remove_prefix(1);
   }
   while (!text.empty() && (text.back() == '\n' || text.back() == '\r' || text.back() == ' ')) {
     text.remove_suffix(1);
   }
-  if (!text.empty() && text.front() == '(') {
-    const auto close = text.find(')');
-    const auto dot = text.find('.');
-    if (close == std::string_view::npos || dot == std::string_view::npos || dot > close) {
-      return std::nullopt;
-    }
-    long long sec = 0;
-    long long usec = 0;
-    const char* b = text.data();
-    if (std::from_chars(b + 1, b + dot, sec).ptr != b + dot) {
-      return std::nullopt;
-    }
-    const auto frac = text.substr(dot + 1, close - dot - 1);
-    if (frac.size() != 6 || std::from_chars(frac.data(), frac.data() + frac.size(), usec).ptr !=
-                                frac.data() + frac.size()) {
-      return std::nullopt;
-    }
-    // FrameClock counts nanoseconds in 64 bits (until the year 2262): converting a larger time
-    // overflowed a signed integer (undefined behaviour; found by tests/fuzz).
-    constexpr long long kMaxSeconds =
-        std::chrono::duration_cast<std::chrono::seconds>(FrameClock::duration::max()).count() - 1;
-    if (sec > kMaxSeconds || sec < -kMaxSeconds) {
-      return std::nullopt;
-    }
-    f.timestamp = FrameClock::time_point(std::chrono::duration_cast<FrameClock::duration>(
-        std::chrono::seconds(sec) + std::chrono::microseconds(usec)));
-    text.remove_prefix(close + 1);
-    while (!text.empty() && text.front() == ' ') {
-      text.remove_prefix(1);
-    }
-    const auto space = text.find(' ');
-    if (space == std::string_view::npos) {
-      return std::nullopt;  // no interface name
-    }
-    text.remove_prefix(space + 1);
-    while (!text.empty() && text.front() == ' ') {
-      text.remove_prefix(1);
-    }
-  }
+}
 
-  const auto hash = text.find('#');
-  if (hash != 3 && hash != 8) {
+void skip_spaces(std::string_view& text) noexcept {
+  while (!text.empty() && text.front() == ' ') {
+    text.remove_prefix(1);
+  }
+}
+
+// The "seconds" and the six-digit "micros" of a candump -L stamp; empty when malformed.
+std::optional<FrameClock::time_point> parse_timestamp(std::string_view seconds,
+                                                      std::string_view micros) noexcept {
+  long long sec = 0;
+  long long usec = 0;
+  const char* end = seconds.data() + seconds.size();
+  if (std::from_chars(seconds.data(), end, sec).ptr != end) {
     return std::nullopt;
   }
+  if (micros.size() != 6 ||
+      std::from_chars(micros.data(), micros.data() + micros.size(), usec).ptr !=
+          micros.data() + micros.size()) {
+    return std::nullopt;
+  }
+  // FrameClock counts nanoseconds in 64 bits (until the year 2262): converting a later time
+  // would overflow a signed integer.
+  constexpr long long kMaxSeconds =
+      std::chrono::duration_cast<std::chrono::seconds>(FrameClock::duration::max()).count() - 1;
+  if (sec > kMaxSeconds || sec < -kMaxSeconds) {
+    return std::nullopt;
+  }
+  return FrameClock::time_point(std::chrono::duration_cast<FrameClock::duration>(
+      std::chrono::seconds(sec) + std::chrono::microseconds(usec)));
+}
+
+// Removes the "(seconds.micros) interface " prefix of a candump -L line from text, storing the
+// time in f.timestamp. False when the prefix is malformed.
+bool take_candump_prefix(std::string_view& text, Frame& f) noexcept {
+  const auto close = text.find(')');
+  const auto dot = text.find('.');
+  if (close == std::string_view::npos || dot == std::string_view::npos || dot > close) {
+    return false;
+  }
+  f.timestamp = parse_timestamp(text.substr(1, dot - 1), text.substr(dot + 1, close - dot - 1));
+  if (!f.timestamp) {
+    return false;
+  }
+  text.remove_prefix(close + 1);
+  skip_spaces(text);
+  const auto space = text.find(' ');
+  if (space == std::string_view::npos) {
+    return false;  // no interface name
+  }
+  text.remove_prefix(space + 1);
+  skip_spaces(text);
+  return true;
+}
+
+// The hex digits before '#': 3 for a standard identifier, 8 for an extended one or for an error
+// frame's class bits (with CAN_ERR_FLAG set). False when malformed or out of range.
+bool parse_id(std::string_view digits, Frame& f) noexcept {
   std::uint32_t id = 0;
-  for (std::size_t i = 0; i < hash; ++i) {
-    const int d = hex_digit(text[i]);
+  for (const char c : digits) {
+    const int d = hex_digit(c);
     if (d < 0) {
-      return std::nullopt;
+      return false;
     }
     id = (id << 4) | static_cast<std::uint32_t>(d);
   }
-  if (hash == 8) {
+  if (digits.size() == 8) {
     if (id & kErrorFlag) {
       f.error = true;
       id &= ~kErrorFlag;
@@ -178,44 +193,70 @@ std::optional<Frame> parse_frame(std::string_view text) {
       f.extended = true;
     }
     if (id > Frame::kExtendedIdMask) {
-      return std::nullopt;
+      return false;
     }
   } else if (id > Frame::kStandardIdMask) {
-    return std::nullopt;
+    return false;
   }
   f.id = id;
+  return true;
+}
 
-  auto payload = text.substr(hash + 1);
-  if (!payload.empty() && (payload.front() == 'R' || payload.front() == 'r')) {
-    f.remote = true;
-    payload.remove_prefix(1);
-    if (payload.empty()) {
-      return f;
-    }
-    if (payload.size() != 1 || payload[0] < '0' || payload[0] > '8') {
-      return std::nullopt;
-    }
-    f.dlc = static_cast<std::uint8_t>(payload[0] - '0');
-    return f;
+// What follows the 'R' of a remote frame: nothing, or the requested dlc as one digit.
+bool parse_remote_dlc(std::string_view rest, Frame& f) noexcept {
+  f.remote = true;
+  if (rest.empty()) {
+    return true;
   }
+  if (rest.size() != 1 || rest[0] < '0' || rest[0] > '8') {
+    return false;
+  }
+  f.dlc = static_cast<std::uint8_t>(rest[0] - '0');
+  return true;
+}
+
+// Up to 8 data bytes as pairs of hex digits, which cansend allows to separate with dots.
+bool parse_data(std::string_view payload, Frame& f) noexcept {
   std::size_t n = 0;
   for (std::size_t i = 0; i < payload.size();) {
-    if (payload[i] == '.') {  // cansend allows dots between bytes
+    if (payload[i] == '.') {
       ++i;
       continue;
     }
     if (i + 1 >= payload.size() || n == Frame::kMaxDlc) {
-      return std::nullopt;
+      return false;
     }
     const int hi = hex_digit(payload[i]);
     const int lo = hex_digit(payload[i + 1]);
     if (hi < 0 || lo < 0) {
-      return std::nullopt;
+      return false;
     }
     f.data[n++] = static_cast<std::uint8_t>((hi << 4) | lo);
     i += 2;
   }
   f.dlc = static_cast<std::uint8_t>(n);
+  return true;
+}
+
+}  // namespace
+
+std::optional<Frame> parse_frame(std::string_view text) {
+  Frame f;
+  trim_line(text);
+  if (!text.empty() && text.front() == '(' && !take_candump_prefix(text, f)) {
+    return std::nullopt;
+  }
+  const auto hash = text.find('#');
+  if ((hash != 3 && hash != 8) || !parse_id(text.substr(0, hash), f)) {
+    return std::nullopt;
+  }
+  const auto payload = text.substr(hash + 1);
+  const bool ok = (!payload.empty() && (payload.front() == 'R' || payload.front() == 'r'))
+                      ? parse_remote_dlc(payload.substr(1), f)
+                      : parse_data(payload, f);
+  if (!ok) {
+    return std::nullopt;
+  }
   return f;
 }
 

@@ -4,7 +4,6 @@
 #include <time.h>
 
 #include <akfilc/drive/can_master.hpp>
-#include <akfilc/drive/drive_sim.hpp>
 
 namespace akfilc::drive {
 
@@ -31,6 +30,8 @@ std::string_view to_string(MasterFault f) noexcept {
       return "bus error-passive";
     case MasterFault::boot_up:
       return "unexpected boot-up";
+    case MasterFault::commissioning:
+      return "drive commissioning failed";
   }
   return "?";
 }
@@ -40,9 +41,18 @@ CanMaster::CanMaster(can::Bus& bus, MasterConfig config)
   if (axes_count_ == 0 || axes_count_ > kMaxAxes) {
     throw std::invalid_argument("CAN master: 1.." + std::to_string(kMaxAxes) + " axes");
   }
-  for (const auto& a : config_.axes) {
+  for (std::size_t j = 0; j < axes_count_; ++j) {
+    const MasterAxisConfig& a = config_.axes[j];
     if (!co::NodeId::is_valid(a.node))
       throw std::invalid_argument("CAN master: node id out of 1..127");
+    CommissioningConfig c;
+    c.node = a.node;
+    c.period = config_.period;
+    c.heartbeat_producer = config_.heartbeat_producer;
+    c.identity = a.identity;
+    c.writes = a.sdo;
+    commission_[j] =
+        Commissioning(static_cast<std::uint8_t>(a.node), commissioning_plan(c), config_.sdo);
   }
 }
 
@@ -55,49 +65,92 @@ int CanMaster::axis_of(unsigned node) const noexcept {
 
 void CanMaster::raise(MasterFault f, int axis, std::uint16_t code, std::uint8_t reg) noexcept {
   if (fault_.fault != MasterFault::none) return;  // the first fault is the reason
-  fault_ = {f, axis, code, reg, 0.0};
+  fault_ = {f, axis, code, reg, 0.0, {}};
+}
+
+void CanMaster::on_sdo(const co::Sdo& s, double now) noexcept {
+  const int j = axis_of(s.node);
+  if (j < 0 || s.to_server || running_) return;  // not an answer to this master's bring-up
+  send_if(commission_[static_cast<std::size_t>(j)].on_response(s, now));
+}
+
+bool CanMaster::commission_step(double now) noexcept {
+  bool all = true;
+  for (std::size_t j = 0; j < axes_count_; ++j) {
+    Commissioning& c = commission_[j];
+    send_if(c.on_time(now));
+    if (c.status() == Commissioning::Status::failed && !faulted()) {
+      raise(MasterFault::commissioning, static_cast<int>(j));
+      fault_.sdo = c.failure();
+    }
+    all = all && c.status() == Commissioning::Status::done;
+  }
+  return all;
+}
+
+void CanMaster::handle(const can::Frame& frame, double now) noexcept {
+  const co::DecodeResult r = decoder_.decode(frame);
+  if (!r) return;  // counted by the decoder; never acted on
+  if (const auto* t = r.get<co::Tpdo1>()) {
+    const int j = axis_of(t->node.value());
+    if (j < 0) return;
+    // Every TPDO1 tells the drive's latest state (bring-up, drive faults); only the reply to
+    // the last SYNC is its sample.
+    AxisFeedback& fb = feedback_[static_cast<std::size_t>(j)];
+    fb.statusword = t->statusword;
+    ++fb.received;
+    if (running_ && (t->statusword & ds::sw::kFault) != 0) raise(MasterFault::drive_fault, j);
+    if (t->sync_counter != 0 && t->sync_counter != sync_counter_) {
+      ++late_;  // the reply to an earlier SYNC: never taken for the current sample
+      return;
+    }
+    fb.fresh = true;
+    fb.counts = t->position;
+    fb.position =
+        static_cast<double>(t->position) * config_.axes[static_cast<std::size_t>(j)].position_step;
+  } else if (const auto* h = r.get<co::Heartbeat>()) {
+    const int j = axis_of(h->node.value());
+    if (j < 0) return;
+    last_heartbeat_[static_cast<std::size_t>(j)] = now;
+    heartbeat_seen_[static_cast<std::size_t>(j)] = true;
+    if (running_ && h->state == co::NmtState::boot_up) raise(MasterFault::boot_up, j);
+    // A node that boots during the bring-up has lost what it was configured with.
+    if (!running_ && h->state == co::NmtState::boot_up)
+      commission_[static_cast<std::size_t>(j)].begin(now);
+  } else if (const auto* s = r.get<co::Sdo>()) {
+    on_sdo(*s, now);
+  } else if (const auto* e = r.get<co::Emcy>()) {
+    const int j = axis_of(e->node.value());
+    if (j >= 0 && e->error_code != 0) raise(MasterFault::emcy, j, e->error_code, e->error_register);
+  }
 }
 
 void CanMaster::poll(double now) noexcept {
   can::Frame frame;
-  while (!bus_.receive(frame, std::chrono::nanoseconds(0))) {
-    const co::DecodeResult r = decoder_.decode(frame);
-    if (!r) continue;  // counted by the decoder; never acted on
-    if (const auto* t = r.get<co::Tpdo1>()) {
-      const int j = axis_of(t->node.value());
-      if (j < 0) continue;
-      // Every TPDO1 tells the drive's latest state (bring-up, drive faults); only the reply to
-      // the last SYNC is its sample.
-      AxisFeedback& fb = feedback_[static_cast<std::size_t>(j)];
-      fb.statusword = t->statusword;
-      ++fb.received;
-      if (running_ && (t->statusword & ds::sw::kFault) != 0) raise(MasterFault::drive_fault, j);
-      if (t->sync_counter != 0 && t->sync_counter != sync_counter_) {
-        ++late_;  // the reply to an earlier SYNC: never taken for the current sample
-        continue;
-      }
-      fb.fresh = true;
-      fb.counts = t->position;
-      fb.position = static_cast<double>(t->position) *
-                    config_.axes[static_cast<std::size_t>(j)].position_step;
-    } else if (const auto* h = r.get<co::Heartbeat>()) {
-      const int j = axis_of(h->node.value());
-      if (j < 0) continue;
-      last_heartbeat_[static_cast<std::size_t>(j)] = now;
-      heartbeat_seen_[static_cast<std::size_t>(j)] = true;
-      if (running_ && h->state == co::NmtState::boot_up) raise(MasterFault::boot_up, j);
-    } else if (const auto* e = r.get<co::Emcy>()) {
-      const int j = axis_of(e->node.value());
-      if (j >= 0 && e->error_code != 0)
-        raise(MasterFault::emcy, j, e->error_code, e->error_register);
-    }
-  }
+  while (!bus_.receive(frame, std::chrono::nanoseconds(0))) handle(frame, now);
   // The bus itself: bus-off means no frame reaches the drives any more; error-passive that the
   // controller's error counters passed 127, i.e. frames are failing often enough that the next
   // step is bus-off. A machine in motion stops at the first of the two.
   const can::BusState bs = bus_.status().state;
   if (bs == can::BusState::bus_off) raise(MasterFault::bus_off, -1);
   if (bs == can::BusState::error_passive) raise(MasterFault::error_passive, -1);
+}
+
+bool CanMaster::commissioning_pending() const noexcept {
+  for (std::size_t j = 0; j < axes_count_; ++j) {
+    if (commission_[j].status() == Commissioning::Status::pending) return true;
+  }
+  return false;
+}
+
+void CanMaster::await_commissioning(double now, std::chrono::nanoseconds budget) noexcept {
+  const auto deadline = std::chrono::steady_clock::now() + budget;
+  can::Frame frame;
+  while (!running_ && !faulted() && commissioning_pending()) {
+    const auto left = deadline - std::chrono::steady_clock::now();
+    if (left <= std::chrono::nanoseconds(0) || bus_.receive(frame, left)) return;
+    handle(frame, now);  // an answer sends the next request at once (on_sdo)
+  }
 }
 
 void CanMaster::check_heartbeats(double now, bool after_stall) noexcept {
@@ -171,12 +224,27 @@ void CanMaster::begin_bring_up(double now, double timeout) noexcept {
   last_nmt_ = -1.0;
   running_ = false;
   heartbeat_deferred_ = false;
-  for (std::size_t j = 0; j < axes_count_; ++j) last_heartbeat_[j] = now;
+  for (std::size_t j = 0; j < axes_count_; ++j) {
+    last_heartbeat_[j] = now;
+    commission_[j].begin(now);
+  }
 }
 
 CanMaster::BringUp CanMaster::bring_up_step(double now) noexcept {
   if (faulted()) return BringUp::failed;
-  if (now - bring_up_start_ >= bring_up_timeout_) return BringUp::failed;
+  if (now - bring_up_start_ >= bring_up_timeout_) {
+    // Out of time while commissioning: the transfer that did not finish is the reason.
+    for (std::size_t j = 0; j < axes_count_ && !faulted(); ++j) {
+      commission_[j].give_up();
+      if (commission_[j].status() == Commissioning::Status::failed) {
+        raise(MasterFault::commissioning, static_cast<int>(j));
+        fault_.sdo = commission_[j].failure();
+      }
+    }
+    return BringUp::failed;
+  }
+  // Nothing that could move a drive (NMT start, PDOs, SYNC) before every node is configured.
+  if (!commission_step(now)) return faulted() ? BringUp::failed : BringUp::pending;
   // NMT start until every node answers SYNC with TPDO1 (they only do once operational): a
   // drive that boots after the master, or missed the first command, still comes up.
   bool all_talking = true;

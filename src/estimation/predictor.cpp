@@ -1,4 +1,5 @@
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include <akfilc/estimation/predictor.hpp>
@@ -24,83 +25,161 @@ std::string to_string(PredictorKind kind) {
   return "?";
 }
 
+namespace {
+
+constexpr int kAll = Predictor::kCandidates - 1;
+
+/// Which quantities [rho, beta, o] candidate c extrapolates.
+bool extrapolates(int candidate, int quantity) {
+  switch (candidate) {
+    case 1:
+      return quantity == 2;
+    case 2:
+      return quantity >= 1;
+    case 3:
+      return true;
+    default:
+      return false;
+  }
+}
+
+double pole_scale(const ArxModel& m) {
+  return m.na == 1 ? m.a[0] : spectral_radius(m);
+}
+
+double gain(const ArxModel& m) {
+  double s = 0.0;
+  for (int j = 0; j < m.nb; ++j) s += m.b[j];
+  return s;
+}
+
+/// m with its poles scaled to pole scale rho, its gain to beta, and offset o.
+ArxModel rescaled(const ArxModel& m, double rho, double beta, double o) {
+  ArxModel out = m;
+  if (m.na == 1) {
+    out.a[0] = rho;  // exactly the spec's trend of a
+  } else if (const double r = pole_scale(m); r > 1e-12) {
+    double f = 1.0;
+    for (int j = 0; j < m.na; ++j) out.a[j] = m.a[j] * (f *= rho / r);
+  }
+  if (m.nb == 1) {
+    out.b[0] = beta;
+  } else if (const double g = gain(m); std::abs(g) > 0.0) {
+    for (int j = 0; j < m.nb; ++j) out.b[j] = m.b[j] * (beta / g);
+  }
+  out.set_offset(o);  // gamma = (1 - sum a) o
+  return out;
+}
+
+}  // namespace
+
 Predictor::Predictor(PredictorKind kind, const ArxModel& nominal, const PredictorConfig& config)
     : kind_(kind),
       nominal_(nominal),
       cfg_(config),
-      np_(nominal.parameter_count()),
-      scale_(np_),
       current_(nominal),
       prediction_(nominal),
-      x_(static_cast<std::size_t>(np_), Eigen::Vector2d::Zero()),
-      P_(static_cast<std::size_t>(np_), Eigen::Matrix2d::Zero()),
-      j_hold_(static_cast<std::size_t>(np_), 0.0),
-      j_trend_(static_cast<std::size_t>(np_), 0.0),
-      use_trend_(static_cast<std::size_t>(np_), kind == PredictorKind::trend) {
-  double amax = 0.0;
-  double bmax = 0.0;
-  for (int j = 0; j < nominal.na; ++j) amax = std::max(amax, std::abs(nominal.a[j]));
-  for (int j = 0; j < nominal.nb; ++j) bmax = std::max(bmax, std::abs(nominal.b[j]));
-  for (int j = 0; j < nominal.na; ++j)
-    scale_(j) = nominal.a[j] != 0.0 ? std::abs(nominal.a[j]) : amax;
-  for (int j = 0; j < nominal.nb; ++j) {
-    scale_(nominal.na + j) = nominal.b[j] != 0.0 ? std::abs(nominal.b[j]) : bmax;
-  }
-  scale_(np_ - 1) = 1e-3;  // offsets are scored in mm
-  hold_pred_ = physical(nominal);
-  trend_pred_ = hold_pred_;
+      choice_(kind == PredictorKind::trend ? kAll : 0) {
+  const Eigen::Vector3d q = quantities(nominal);
+  scale_ << std::abs(q(0)), std::abs(q(1)), 1e-3;
+  candidates_.fill(nominal);
+  j_.fill(0.0);
 }
 
-Eigen::VectorXd Predictor::physical(const ArxModel& m) const {
-  Eigen::VectorXd p(np_);
-  for (int j = 0; j < m.na; ++j) p(j) = m.a[j];
-  for (int j = 0; j < m.nb; ++j) p(m.na + j) = m.b[j];
-  p(np_ - 1) = m.offset();
-  return p;
+Eigen::Vector3d Predictor::quantities(const ArxModel& m) const {
+  return {pole_scale(m), gain(m), m.offset()};
 }
 
-ArxModel Predictor::from_physical(const Eigen::VectorXd& p) const {
-  ArxModel m = nominal_;
-  for (int j = 0; j < m.na; ++j) m.a[j] = p(j);
-  for (int j = 0; j < m.nb; ++j) m.b[j] = p(m.na + j);
-  m.set_offset(p(np_ - 1));  // gamma = (1 - sum a) o
-  return m;
-}
-
-void Predictor::observe(const TrialEstimate& estimate) {
-  const ArxModel& m = estimate.model;
-  const Eigen::VectorXd z = physical(m);
-  // Variance of each physical parameter from the filter's covariance of theta (delta method for
-  // o = gamma / (1 - sum a): do/da_j = o / (1 - sum a), do/dgamma = 1 / (1 - sum a)).
-  Eigen::VectorXd var = Eigen::VectorXd::Zero(np_);
-  if (estimate.covariance.rows() == np_) {
-    Eigen::MatrixXd J = Eigen::MatrixXd::Identity(np_, np_);
-    const double den = 1.0 - m.sum_a();
-    if (std::abs(den) > 1e-9) {
-      for (int j = 0; j < m.na; ++j) J(np_ - 1, j) = m.offset() / den;
-      J(np_ - 1, np_ - 1) = 1.0 / den;
+// Variances of [rho, beta, o] from the filter's covariance of theta (delta method: drho/da by
+// central differences for na > 1; do/da_j = o / (1 - sum a), do/dgamma = 1 / (1 - sum a)).
+Eigen::Vector3d Predictor::variances(const TrialEstimate& e) const {
+  const ArxModel& m = e.model;
+  const int n = m.parameter_count();
+  if (e.covariance.rows() != n) return Eigen::Vector3d::Zero();
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(3, n);
+  if (m.na == 1) {
+    J(0, 0) = 1.0;
+  } else {
+    for (int j = 0; j < m.na; ++j) {
+      ArxModel up = m;
+      ArxModel down = m;
+      const double h = 1e-7 * std::max(1.0, std::abs(m.a[j]));
+      up.a[j] += h;
+      down.a[j] -= h;
+      J(0, j) = (pole_scale(up) - pole_scale(down)) / (2.0 * h);
     }
-    var = (J * estimate.covariance * J.transpose()).diagonal();
   }
+  for (int j = 0; j < m.nb; ++j) J(1, m.na + j) = 1.0;
+  const double den = 1.0 - m.sum_a();
+  if (std::abs(den) > 1e-9) {
+    for (int j = 0; j < m.na; ++j) J(2, j) = m.offset() / den;
+    J(2, n - 1) = 1.0 / den;
+  }
+  return (J * e.covariance * J.transpose()).diagonal();
+}
 
-  // Score both predictors on this trial (one-trial-ahead errors), once trend has a rate.
-  if (observations_ >= 2) {
-    const double lambda = cfg_.forgetting;
-    weight_sum_ = lambda * weight_sum_ + 1.0;
-    for (int j = 0; j < np_; ++j) {
-      const double eh = (z(j) - hold_pred_(j)) / scale_(j);
-      const double et = (z(j) - trend_pred_(j)) / scale_(j);
-      // Bias-corrected exponentially weighted means: early scores are plain averages.
-      j_hold_[j] += (eh * eh - j_hold_[j]) / weight_sum_;
-      j_trend_[j] += (et * et - j_trend_[j]) / weight_sum_;
+void Predictor::observe(const TrialEstimate& estimate, const TrialSignals* signals) {
+  // Score the predictions made for this trial, once the trend has a rate.
+  if (signals != nullptr && observations_ >= 2 && prev_y_.size() == signals->measured.size())
+    score(*signals);
+  remember(signals);
+  update_trend(quantities(estimate.model), variances(estimate));
+  ++observations_;
+  current_ = estimate.model;
+  if (kind_ == PredictorKind::automatic && scored_ >= cfg_.min_evidence) decide();
+  update_prediction();
+}
+
+// What the law predicts for this trial from the last one: y^ = y_{i-1} + (G^_c u_i + d^_c) -
+// (G^_{i-1} u_{i-1} + d^_{i-1}), the candidate's model replayed with this trial's input against
+// the model of the trial before. What all candidates get wrong alike (the part of the output
+// the model never explains, which ILC learns anyway) cancels; what remains is how well each
+// predicted the change.
+void Predictor::score(const TrialSignals& s) {
+  const Eigen::Index N = s.applied.size();
+  if (s.measured.size() != N + 1) return;
+  const Eigen::VectorXd base = prev_y_.tail(N) - simulate(current_, s.x0, prev_u_);
+  const double lambda = cfg_.forgetting;
+  weight_sum_ = lambda * weight_sum_ + 1.0;
+  for (int c = 0; c < kCandidates; ++c) {
+    const Eigen::VectorXd y_hat = base + simulate(candidates_[c], s.x0, s.applied);
+    double sum = 0.0;
+    int n = 0;
+    for (Eigen::Index k = 0; k < N; ++k) {
+      if (s.valid != nullptr && s.valid[k + 1] == 0) continue;
+      if (!prev_valid_.empty() && prev_valid_[static_cast<std::size_t>(k + 1)] == 0) continue;
+      const double e = s.measured(k + 1) - y_hat(k);
+      sum += e * e;
+      ++n;
     }
-    ++scored_;
+    double mse = n > 0 ? sum / n : 0.0;
+    if (!std::isfinite(mse)) mse = std::numeric_limits<double>::max();
+    // Bias-corrected exponentially weighted mean: early scores are plain averages.
+    j_[c] += (mse - j_[c]) / weight_sum_;
   }
+  ++scored_;
+}
 
-  // Trend: one constant-velocity Kalman filter per parameter.
-  for (int j = 0; j < np_; ++j) {
-    const double acc = j == np_ - 1 ? cfg_.acc_offset_std : cfg_.acc_std * scale_(j);
-    const double rate0 = j == np_ - 1 ? cfg_.rate0_offset_std : cfg_.rate0_std * scale_(j);
+void Predictor::remember(const TrialSignals* s) {
+  if (s == nullptr) {
+    prev_u_.resize(0);
+    prev_y_.resize(0);
+    prev_valid_.clear();
+    return;
+  }
+  prev_u_ = s->applied;
+  prev_y_ = s->measured;
+  prev_valid_.clear();
+  if (s->valid != nullptr) {
+    prev_valid_.assign(s->valid, s->valid + s->measured.size());
+  }
+}
+
+// One constant-velocity Kalman filter per quantity.
+void Predictor::update_trend(const Eigen::Vector3d& z, const Eigen::Vector3d& var) {
+  for (int j = 0; j < kQuantities; ++j) {
+    const double acc = j == 2 ? cfg_.acc_offset_std : cfg_.acc_std * scale_(j);
+    const double rate0 = j == 2 ? cfg_.rate0_offset_std : cfg_.rate0_std * scale_(j);
     const double r = std::max(var(j), 1e-300);
     auto& x = x_[j];
     auto& P = P_[j];
@@ -120,107 +199,59 @@ void Predictor::observe(const TrialEstimate& estimate) {
     P = (Eigen::Matrix2d::Identity() - K * Eigen::RowVector2d(1.0, 0.0)) * P;
     P = 0.5 * (P + P.transpose());
   }
-  ++observations_;
-  current_ = m;
+}
 
-  if (kind_ == PredictorKind::automatic && scored_ >= cfg_.min_evidence) {
-    for (int j = 0; j < np_; ++j) {
-      if (!use_trend_[j] && j_trend_[j] < cfg_.switch_on * j_hold_[j]) use_trend_[j] = true;
-      if (use_trend_[j] && j_trend_[j] > cfg_.switch_off * j_hold_[j]) use_trend_[j] = false;
-    }
+// Candidates ordered by how much they extrapolate: more needs clear evidence, less is preferred.
+void Predictor::decide() {
+  int best = choice_;
+  for (int c = 0; c < kCandidates; ++c) {
+    if (c == choice_) continue;
+    const double bar = c > choice_ ? cfg_.switch_on * j_[choice_] : j_[choice_] / cfg_.switch_off;
+    if (j_[c] < bar && (best == choice_ || j_[c] < j_[best])) best = c;
   }
-  update_prediction();
+  choice_ = best;
+}
+
+ArxModel Predictor::candidate_model(int candidate) const {
+  const Eigen::Vector3d hold = quantities(current_);
+  Eigen::Vector3d p;
+  for (int j = 0; j < kQuantities; ++j) {
+    p(j) = extrapolates(candidate, j) ? x_[j](0) + x_[j](1) : hold(j);
+  }
+  return rescaled(current_, p(0), p(1), p(2));
 }
 
 void Predictor::update_prediction() {
-  hold_pred_ = physical(current_);
-  for (int j = 0; j < np_; ++j) trend_pred_(j) = x_[j](0) + x_[j](1);
-  Eigen::VectorXd p(np_);
-  for (int j = 0; j < np_; ++j) p(j) = use_trend_[j] ? trend_pred_(j) : hold_pred_(j);
-  ArxModel next = from_physical(p);
-  if (!next.is_stable()) {
-    ++guarded_;
-    next = current_.is_stable() ? current_ : nominal_;
+  const ArxModel fallback =
+      model_problem(current_, nominal_, cfg_.guard()).empty() ? current_ : nominal_;
+  for (int c = 0; c < kCandidates; ++c) {
+    const ArxModel m = candidate_model(c);
+    const std::string problem = model_problem(m, nominal_, cfg_.guard());
+    candidates_[c] = problem.empty() ? m : fallback;
+    if (c == choice_ && !problem.empty()) {
+      ++guarded_;
+      guard_reason_ = problem;
+    }
   }
-  prediction_ = next;
+  prediction_ = candidates_[choice_];
 }
 
-std::vector<double> Predictor::rates() const {
-  std::vector<double> r(static_cast<std::size_t>(np_));
-  for (int j = 0; j < np_; ++j) r[j] = x_[j](1);
-  return r;
-}
-
-namespace {
-void put_model(std::vector<double>& out, const ArxModel& m) {
-  double t[kMaxParams];
-  m.to_theta(t);
-  out.insert(out.end(), t, t + m.parameter_count());
-}
-ArxModel get_model(const ArxModel& shape, const double*& in) {
-  ArxModel m = ArxModel::from_theta(shape.na, shape.nb, in);
-  in += shape.parameter_count();
-  return m;
-}
-}  // namespace
-
-// Layout: observations, scored, guarded, weight_sum, current theta, prediction theta, then per
-// parameter: x (2), P (4), hold_pred, trend_pred, j_hold, j_trend, use_trend.
-std::vector<double> Predictor::export_state() const {
-  std::vector<double> out{static_cast<double>(observations_), static_cast<double>(scored_),
-                          static_cast<double>(guarded_), weight_sum_};
-  put_model(out, current_);
-  put_model(out, prediction_);
-  for (int j = 0; j < np_; ++j) {
-    out.insert(out.end(),
-               {x_[j](0), x_[j](1), P_[j](0, 0), P_[j](0, 1), P_[j](1, 0), P_[j](1, 1),
-                hold_pred_(j), trend_pred_(j), j_hold_[j], j_trend_[j], use_trend_[j] ? 1.0 : 0.0});
-  }
+std::array<double, Predictor::kCandidates> Predictor::scores() const {
+  std::array<double, kCandidates> out{};
+  for (int c = 0; c < kCandidates; ++c)
+    out[c] = scored_ > 0 ? std::sqrt(j_[c]) : std::numeric_limits<double>::quiet_NaN();
   return out;
 }
 
-void Predictor::import_state(const std::vector<double>& s) {
-  const std::size_t need =
-      4 + 2 * static_cast<std::size_t>(np_) + 11 * static_cast<std::size_t>(np_);
-  if (s.size() != need) {
-    throw std::invalid_argument("predictor state has " + std::to_string(s.size()) +
-                                " values, expected " + std::to_string(need));
-  }
-  const double* in = s.data();
-  observations_ = static_cast<int>(in[0]);
-  scored_ = static_cast<int>(in[1]);
-  guarded_ = static_cast<int>(in[2]);
-  weight_sum_ = in[3];
-  in += 4;
-  current_ = get_model(nominal_, in);
-  prediction_ = get_model(nominal_, in);
-  for (int j = 0; j < np_; ++j) {
-    x_[j] << in[0], in[1];
-    P_[j] << in[2], in[3], in[4], in[5];
-    hold_pred_(j) = in[6];
-    trend_pred_(j) = in[7];
-    j_hold_[j] = in[8];
-    j_trend_[j] = in[9];
-    use_trend_[j] = in[10] != 0.0;
-    in += 11;
-  }
+std::vector<double> Predictor::rates() const {
+  return {x_[0](1), x_[1](1), x_[2](1)};
 }
 
 std::string Predictor::describe() const {
+  static const char* const kLabels[kCandidates] = {"hold", "trend:o", "trend:gain,o",
+                                                   "trend:pole,gain,o"};
   if (kind_ != PredictorKind::automatic) return to_string(kind_);
-  std::string names;
-  for (int j = 0; j < np_; ++j) {
-    if (!use_trend_[j]) continue;
-    if (!names.empty()) names += ",";
-    if (j < nominal_.na) {
-      names += "a" + std::to_string(j + 1);
-    } else if (j < nominal_.na + nominal_.nb) {
-      names += "b" + std::to_string(j - nominal_.na + 1);
-    } else {
-      names += "o";
-    }
-  }
-  return names.empty() ? "auto(hold)" : "auto(trend:" + names + ")";
+  return std::string("auto(") + kLabels[choice_] + ")";
 }
 
 }  // namespace akfilc

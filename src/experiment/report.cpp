@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
@@ -5,6 +6,7 @@
 #include <stdexcept>
 
 #include <akfilc/experiment/report.hpp>
+#include <akfilc/reference/csv_field.hpp>
 
 namespace akfilc {
 
@@ -22,21 +24,68 @@ void check(std::ofstream& out, const std::string& path) {
   if (!out) throw std::runtime_error(path + ": write failed");
 }
 
+std::string axis_name(const Scenario& s, std::size_t j) {
+  return csv_field(s.axes[j].plant.name);
+}
+std::string axis_name(const Scenario& s, int j) {
+  return axis_name(s, static_cast<std::size_t>(j));
+}
+
+/// One row per coefficient: its name, the planned model's value and the plant's (each empty
+/// where the model or the plant has no such coefficient).
+void parameter_rows(std::ofstream& out, const std::string& prefix, const AxisTrialRecord& r) {
+  const auto rows = [&](char name, const double* model, int n_model,
+                        const std::vector<double>& plant) {
+    const int n = std::max(n_model, static_cast<int>(plant.size()));
+    for (int j = 0; j < n; ++j) {
+      out << prefix << name << j + 1 << ',';
+      if (j < n_model) out << model[j];
+      out << ',';
+      if (j < static_cast<int>(plant.size())) out << plant[static_cast<std::size_t>(j)];
+      out << '\n';
+    }
+  };
+  rows('a', r.next.a.data(), r.next.na, r.plant.a);
+  rows('b', r.next.b.data(), r.next.nb, r.plant.b);
+  out << prefix << "o," << r.next.offset() << ',' << r.plant.offset << '\n';
+}
+
 }  // namespace
+
+void write_parameters_csv(const std::string& path, const Scenario& s,
+                          const std::vector<MethodRun>& runs) {
+  auto out = open_csv(path);
+  out << "trial,method,axis,parameter,planned,true\n";
+  for (const auto& run : runs) {
+    for (const auto& trial : run.trials) {
+      for (const auto& r : trial) {
+        std::ostringstream prefix;
+        prefix << r.trial << ',' << csv_field(to_string(run.method)) << ',' << axis_name(s, r.axis)
+               << ',';
+        parameter_rows(out, prefix.str(), r);
+      }
+    }
+  }
+  check(out, path);
+}
 
 void write_trials_csv(const std::string& path, const Scenario& s,
                       const std::vector<MethodRun>& runs) {
   auto out = open_csv(path);
   out << "trial,method,axis,mae,mae_true,rms,max_abs,contraction,monotonic,predictor,"
-         "a_hat,b_hat,o_hat,a_true,b_true,o_true\n";
+         "a_hat,b_hat,o_hat,a_true,b_true,o_true,score_hold,score_offset,score_gain,score_all,"
+         "guarded,wt_gain,wt_active,wt_backoffs,wt_cuts,wt_filtered\n";
   for (const auto& run : runs) {
     for (const auto& trial : run.trials) {
       for (const auto& r : trial) {
-        out << r.trial << ',' << to_string(run.method) << ','
-            << s.axes[static_cast<std::size_t>(r.axis)].plant.name << ',' << r.mae << ','
-            << r.mae_true << ',' << r.rms << ',' << r.max_abs << ',' << r.contraction << ','
-            << (r.monotonic ? 1 : 0) << ',' << r.predictor << ',' << r.a_hat << ',' << r.b_hat
-            << ',' << r.o_hat << ',' << r.a_true << ',' << r.b_true << ',' << r.o_true << '\n';
+        out << r.trial << ',' << csv_field(to_string(run.method)) << ',' << axis_name(s, r.axis)
+            << ',' << r.mae << ',' << r.mae_true << ',' << r.rms << ',' << r.max_abs << ','
+            << r.contraction << ',' << (r.monotonic ? 1 : 0) << ',' << csv_field(r.predictor) << ','
+            << r.a_hat << ',' << r.b_hat << ',' << r.o_hat << ',' << r.a_true << ',' << r.b_true
+            << ',' << r.o_true;
+        for (double v : r.scores) out << ',' << v;
+        out << ',' << r.guarded << ',' << r.wt_gain << ',' << r.wt_active << ',' << r.wt_backoffs
+            << ',' << r.wt_cuts << ',' << r.wt_filtered << '\n';
       }
     }
   }
@@ -51,8 +100,8 @@ void write_traces_csv(const std::string& path, const Scenario& s,
     for (std::size_t j = 0; j < run.final_trace.size(); ++j) {
       const AxisTrace& t = run.final_trace[j];
       for (Eigen::Index k = 0; k < t.r.size(); ++k) {
-        out << to_string(run.method) << ',' << s.axes[j].plant.name << ',' << k << ',' << t.r(k)
-            << ',' << t.y(k) << ',' << t.y_true(k) << ',' << t.y_filtered(k) << ',';
+        out << csv_field(to_string(run.method)) << ',' << axis_name(s, j) << ',' << k << ','
+            << t.r(k) << ',' << t.y(k) << ',' << t.y_true(k) << ',' << t.y_filtered(k) << ',';
         if (k < t.u.size()) out << t.u(k);
         out << '\n';
       }
@@ -67,7 +116,7 @@ void write_summary_csv(const std::string& path, const Scenario& s,
   out << "method,axis,steady_mae,steady_from,trials_run,diverged\n";
   for (const auto& run : runs) {
     for (std::size_t j = 0; j < s.axes.size(); ++j) {
-      out << to_string(run.method) << ',' << s.axes[j].plant.name << ','
+      out << csv_field(to_string(run.method)) << ',' << axis_name(s, j) << ','
           << run.steady_mae(static_cast<int>(j), s.steady_from()) << ',' << s.steady_from() << ','
           << run.trials.size() << ',' << (run.diverged ? 1 : 0) << '\n';
     }
@@ -82,9 +131,8 @@ void append_sweep_csv(const std::string& path, const Scenario& s, double q,
   for (const auto& run : runs) {
     for (const auto& trial : run.trials) {
       for (const auto& r : trial) {
-        out << q << ',' << to_string(run.method) << ','
-            << s.axes[static_cast<std::size_t>(r.axis)].plant.name << ',' << r.trial << ',' << r.mae
-            << '\n';
+        out << q << ',' << csv_field(to_string(run.method)) << ',' << axis_name(s, r.axis) << ','
+            << r.trial << ',' << r.mae << '\n';
       }
     }
   }

@@ -1,11 +1,13 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 
 #include <akfilc/estimation/axis_estimator.hpp>
 #include <akfilc/experiment/runner.hpp>
 #include <akfilc/learning/axis_learner.hpp>
+#include <akfilc/learning/trial_learning.hpp>
 
 namespace akfilc {
 
@@ -15,9 +17,11 @@ Method parse_method(const std::string& name) {
   if (name == "akf-hold") return Method::akf_hold;
   if (name == "akf-trend") return Method::akf_trend;
   if (name == "akf-auto") return Method::akf_auto;
+  if (name == "akf-auto-wt") return Method::akf_auto_wt;
   if (name == "oracle") return Method::oracle;
-  throw std::invalid_argument("unknown method '" + name +
-                              "' (expected pid, norm-ilc, akf-hold, akf-trend, akf-auto, oracle)");
+  throw std::invalid_argument(
+      "unknown method '" + name +
+      "' (expected pid, norm-ilc, akf-hold, akf-trend, akf-auto, akf-auto-wt, oracle)");
 }
 
 std::string to_string(Method m) {
@@ -32,6 +36,8 @@ std::string to_string(Method m) {
       return "akf-trend";
     case Method::akf_auto:
       return "akf-auto";
+    case Method::akf_auto_wt:
+      return "akf-auto-wt";
     case Method::oracle:
       return "oracle";
   }
@@ -72,11 +78,154 @@ struct AxisRunner {
   Pid pid;
   std::unique_ptr<AxisEstimator> estimator;
   std::unique_ptr<AxisLearner> learner;
+  WithinTrialCorrection correction;  // the loop side of spec section 9, as in the daemon
+  double trial_gain = 0.0;           // the correction's gain in the trial just run
 };
 
-}  // namespace
+/// The buffers of one axis's trial, k = 0..N (u: k = 0..N-1).
+struct TrialBuffers {
+  Eigen::VectorXd y, yt, yf, u;
+  FilterSnapshot filter_end;
+  explicit TrialBuffers(int N) : y(N + 1), yt(N + 1), yf(N + 1), u(N) {}
+};
 
-MethodRun run_method(const Scenario& s, Method method, const Progress& progress) {
+bool is_adaptive(Method m) {
+  return m == Method::akf_hold || m == Method::akf_trend || m == Method::akf_auto ||
+         m == Method::akf_auto_wt;
+}
+
+/// The axis's within-trial setting for a method: akf-auto-wt forces `inverse`, the baselines and
+/// the oracle run without it, the other AKF methods as the scenario says.
+WithinTrialConfig within_trial_for(const AxisScenario& a, Method m) {
+  WithinTrialConfig c = a.within_trial;
+  if (m == Method::akf_auto_wt) c.mode = WithinTrialMode::inverse;
+  if (!is_adaptive(m)) c.mode = WithinTrialMode::off;
+  return c;
+}
+
+AxisRunner make_axis(const Scenario& s, Method method, std::size_t j) {
+  const AxisScenario& a = s.axes[j];
+  AxisRunner r{a,
+               AxisPlant(a.plant, s.seed, static_cast<int>(j)),
+               Pid(a.pid, s.period),
+               nullptr,
+               nullptr,
+               {},
+               0.0};
+  // Every method gets the filters, so that the filtered output is there to compare; only the
+  // adaptive ones plan with the estimate.
+  r.estimator = std::make_unique<AxisEstimator>(a.nominal, a.plant.x0, s.filter, s.state_filter);
+  if (method != Method::pid) {
+    LearnerConfig lc;
+    lc.weights = s.weights;
+    lc.solver = s.solver;
+    lc.adaptive = is_adaptive(method);
+    lc.predictor = method == Method::akf_hold    ? PredictorKind::hold
+                   : method == Method::akf_trend ? PredictorKind::trend
+                                                 : PredictorKind::automatic;
+    lc.predictor_config = s.predictor;
+    lc.divergence = s.divergence;
+    lc.within_trial = within_trial_for(a, method);
+    lc.period = s.period;
+    const Eigen::VectorXd ref = s.reference.tracked(static_cast<int>(j));
+    r.learner = std::make_unique<AxisLearner>(a.nominal, a.plant.x0, ref, lc);
+  }
+  return r;
+}
+
+/// Trial i on the plant: the learner's input (or the PID's), the filters alongside.
+void run_trial(AxisRunner& ax, Method method, const Eigen::VectorXd& r, int i, TrialBuffers& b) {
+  const bool learns = ax.learner != nullptr;
+  const PlantSample s0 = ax.plant.begin_trial(i);
+  b.y(0) = s0.measured;
+  b.yt(0) = s0.position;
+  b.yf(0) = s0.measured;
+  const ArxModel prior = learns && is_adaptive(method) ? ax.learner->prior() : ax.cfg.nominal;
+  ax.estimator->begin_trial(prior, s0.measured);
+  ax.pid.reset();
+  const CorrectionPlan plan = learns ? ax.learner->planner().plan() : CorrectionPlan{};
+  ax.trial_gain = plan.gain;
+  ax.correction.begin_trial(plan, learns ? ax.learner->input().cwiseAbs().maxCoeff() : 0.0);
+  for (Eigen::Index k = 0; k < b.u.size(); ++k) {
+    if (learns) {
+      b.u(k) = ax.correction.input(static_cast<int>(k), ax.learner->input()(k), r(k + 1),
+                                   r(k) - b.y(k), true, ax.estimator->parameter_filter());
+    } else {
+      b.u(k) = ax.pid.update(r(k) - b.y(k));
+    }
+    const PlantSample sk = ax.plant.step(b.u(k));
+    b.y(k + 1) = sk.measured;
+    b.yt(k + 1) = sk.position;
+    b.yf(k + 1) = ax.estimator->step(b.u(k), sk.measured);
+  }
+  ax.estimator->save(b.filter_end);
+}
+
+/// The record's learning columns from the step (or the nominal model without learning).
+void learn(const Scenario& s, Method method, AxisRunner& ax, const Eigen::VectorXd& r, int i,
+           const TrialBuffers& b, AxisTrialRecord& rec, MethodRun& run) {
+  const TrialRecord record{r, b.y, b.yf, nullptr, b.u, b.filter_end, true, &ax.correction.report()};
+  std::optional<GivenModels> given;
+  if (method == Method::oracle)
+    given = GivenModels{true_model(ax.plant, i), true_model(ax.plant, i + 1)};
+  const TrialLearning step =
+      learn_trial(*ax.learner, record, {s.error_source, s.min_update_fraction}, given);
+  const LearnOutcome& out = step.outcome;
+  rec.contraction = out.contraction;
+  rec.monotonic = out.monotonic;
+  rec.predictor = out.predictor;
+  rec.scores = out.scores;
+  rec.guarded = out.guarded;
+  rec.a_hat = out.next.a[0];
+  rec.b_hat = out.next.b[0];
+  rec.o_hat = out.next.offset();
+  rec.next = out.next;
+  const CorrectionCounters& wt = ax.learner->planner().counters();
+  rec.wt_gain = ax.trial_gain;
+  rec.wt_active = ax.correction.report().active;
+  rec.wt_backoffs = wt.backoffs;
+  rec.wt_cuts = wt.cuts;
+  rec.wt_filtered = wt.filtered;
+  if (out.diverged && !run.diverged) {
+    run.diverged = true;
+    run.diverged_trial = i;
+    run.diverged_reason = ax.cfg.plant.name + ": " + out.divergence_reason;
+  }
+}
+
+AxisTrialRecord record_trial(const Scenario& s, Method method, AxisRunner& ax, std::size_t j, int i,
+                             const TrialBuffers& b, MethodRun& run) {
+  const Eigen::VectorXd r = s.reference.table().col(static_cast<Eigen::Index>(j));
+  const auto N = static_cast<Eigen::Index>(b.u.size());
+  AxisTrialRecord rec;
+  rec.trial = i;
+  rec.axis = static_cast<int>(j);
+  const ErrorStats es = trial_error(r, b.y, nullptr);
+  rec.mae = es.mae;
+  rec.rms = es.rms;
+  rec.max_abs = es.max_abs;
+  rec.mae_true = (r.tail(N) - b.yt.tail(N)).cwiseAbs().mean();
+  const AxisTrialParameters tp = ax.plant.parameters(i);
+  rec.a_true = tp.a[0];
+  rec.b_true = tp.b[0];
+  rec.o_true = tp.offset;
+  rec.plant = tp;
+  rec.contraction = std::numeric_limits<double>::quiet_NaN();
+  if (ax.learner) {
+    learn(s, method, ax, r, i, b, rec, run);
+  } else {
+    rec.predictor = "none";
+    rec.scores.fill(std::numeric_limits<double>::quiet_NaN());
+    rec.a_hat = ax.cfg.nominal.a[0];
+    rec.b_hat = ax.cfg.nominal.b[0];
+    rec.o_hat = ax.cfg.nominal.offset();
+    rec.next = ax.cfg.nominal;
+  }
+  run.final_trace[j] = {r, b.y, b.yt, b.yf, b.u};
+  return rec;
+}
+
+void check_scenario(const Scenario& s, Method method) {
   if (s.reference.axes() != static_cast<int>(s.axes.size()) || s.reference.samples() != s.samples) {
     throw std::invalid_argument("scenario: the reference does not match the axes or N");
   }
@@ -85,109 +234,26 @@ MethodRun run_method(const Scenario& s, Method method, const Progress& progress)
       if (a.plant.tf.order() > kMaxNa) throw std::invalid_argument("oracle: plant order too high");
     }
   }
-  const int N = s.samples;
-  const bool learns = method != Method::pid;
-  const bool adaptive =
-      method == Method::akf_hold || method == Method::akf_trend || method == Method::akf_auto;
+}
 
+}  // namespace
+
+MethodRun run_method(const Scenario& s, Method method, const Progress& progress) {
+  check_scenario(s, method);
   std::vector<AxisRunner> axes;
   axes.reserve(s.axes.size());
-  for (std::size_t j = 0; j < s.axes.size(); ++j) {
-    const AxisScenario& a = s.axes[j];
-    AxisRunner r{a, AxisPlant(a.plant, s.seed, static_cast<int>(j)), Pid(a.pid, s.period), nullptr,
-                 nullptr};
-    // Every method gets the filters, so that the filtered output is there to compare; only the
-    // adaptive ones plan with the estimate.
-    r.estimator = std::make_unique<AxisEstimator>(a.nominal, a.plant.x0, s.filter, s.state_filter);
-    if (learns) {
-      LearnerConfig lc;
-      lc.weights = s.weights;
-      lc.solver = s.solver;
-      lc.adaptive = adaptive;
-      lc.predictor = method == Method::akf_hold    ? PredictorKind::hold
-                     : method == Method::akf_trend ? PredictorKind::trend
-                                                   : PredictorKind::automatic;
-      lc.predictor_config = s.predictor;
-      lc.divergence = s.divergence;
-      const Eigen::VectorXd ref = s.reference.tracked(static_cast<int>(j));
-      r.learner = std::make_unique<AxisLearner>(a.nominal, a.plant.x0, ref, lc);
-    }
-    axes.push_back(std::move(r));
-  }
+  for (std::size_t j = 0; j < s.axes.size(); ++j) axes.push_back(make_axis(s, method, j));
 
   MethodRun run;
   run.method = method;
   run.final_trace.resize(axes.size());
-  Eigen::VectorXd y(N + 1), yt(N + 1), yf(N + 1), u(N), e(N);
+  TrialBuffers b(s.samples);
   for (int i = 0; i < s.trials && !run.diverged; ++i) {
     std::vector<AxisTrialRecord> records(axes.size());
     for (std::size_t j = 0; j < axes.size(); ++j) {
-      AxisRunner& ax = axes[j];
       const Eigen::VectorXd r = s.reference.table().col(static_cast<Eigen::Index>(j));
-      const PlantSample s0 = ax.plant.begin_trial(i);
-      y(0) = s0.measured;
-      yt(0) = s0.position;
-      yf(0) = s0.measured;
-      const ArxModel prior = learns && adaptive ? ax.learner->prior() : ax.cfg.nominal;
-      ax.estimator->begin_trial(prior, s0.measured);
-      ax.pid.reset();
-      for (int k = 0; k < N; ++k) {
-        u(k) = learns ? ax.learner->input()(k) : ax.pid.update(r(k) - y(k));
-        const PlantSample sk = ax.plant.step(u(k));
-        y(k + 1) = sk.measured;
-        yt(k + 1) = sk.position;
-        yf(k + 1) = ax.estimator->step(u(k), sk.measured);
-      }
-      const auto& used = s.error_source == ErrorSource::filtered ? yf : y;
-      e = r.tail(N) - used.tail(N);
-      const Eigen::VectorXd e_meas = r.tail(N) - y.tail(N);
-      AxisTrialRecord& rec = records[j];
-      rec.trial = i;
-      rec.axis = static_cast<int>(j);
-      const ErrorStats es = error_stats(e_meas);
-      rec.mae = es.mae;
-      rec.rms = es.rms;
-      rec.max_abs = es.max_abs;
-      rec.mae_true = (r.tail(N) - yt.tail(N)).cwiseAbs().mean();
-      const AxisTrialParameters tp = ax.plant.parameters(i);
-      rec.a_true = tp.a[0];
-      rec.b_true = tp.b[0];
-      rec.o_true = tp.offset;
-      rec.contraction = std::numeric_limits<double>::quiet_NaN();
-      if (learns) {
-        LearnOutcome out;
-        if (method == Method::oracle) {
-          out = ax.learner->learn_with_models(e, true_model(ax.plant, i),
-                                              true_model(ax.plant, i + 1));
-        } else {
-          std::optional<TrialEstimate> est;
-          const auto& st = ax.estimator->parameter_filter().stats();
-          if (adaptive && st.updates >= s.min_update_fraction * N) est = ax.estimator->estimate();
-          out = ax.learner->learn(e, est);
-        }
-        rec.contraction = out.contraction;
-        rec.monotonic = out.monotonic;
-        rec.predictor = out.predictor;
-        rec.a_hat = out.next.a[0];
-        rec.b_hat = out.next.b[0];
-        rec.o_hat = out.next.offset();
-        if (out.diverged && !run.diverged) {
-          run.diverged = true;
-          run.diverged_trial = i;
-          run.diverged_reason = ax.cfg.plant.name + ": " + out.divergence_reason;
-        }
-      } else {
-        rec.predictor = "none";
-        rec.a_hat = ax.cfg.nominal.a[0];
-        rec.b_hat = ax.cfg.nominal.b[0];
-        rec.o_hat = ax.cfg.nominal.offset();
-      }
-      AxisTrace& tr = run.final_trace[j];
-      tr.r = r;
-      tr.y = y;
-      tr.y_true = yt;
-      tr.y_filtered = yf;
-      tr.u = u;
+      run_trial(axes[j], method, r, i, b);
+      records[j] = record_trial(s, method, axes[j], j, i, b, run);
     }
     run.trials.push_back(std::move(records));
     if (progress) progress(run, i);

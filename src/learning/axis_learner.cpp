@@ -1,4 +1,5 @@
 #include <chrono>
+#include <limits>
 #include <stdexcept>
 
 #include <akfilc/learning/axis_learner.hpp>
@@ -14,19 +15,34 @@ AxisLearner::AxisLearner(const ArxModel& nominal, double x0, const Eigen::Vector
       law_(config.weights, config.solver),
       guard_(config.divergence),
       u_(Eigen::VectorXd::Zero(reference.size())),
-      prior_(nominal) {
+      prior_(nominal),
+      planner_(config.within_trial, config.weights, config.period) {
   guard_.set_idle_error(
       (reference - free_response(nominal, x0, static_cast<int>(reference.size()))).norm());
 }
 
 LearnOutcome AxisLearner::learn(const Eigen::VectorXd& e_i,
-                                const std::optional<TrialEstimate>& estimate) {
+                                const std::optional<TrialEstimate>& estimate,
+                                const TrialSignals* signals) {
   if (!cfg_.adaptive) return apply(e_i, nominal_, nominal_, "nominal");
   // G^_i is what the filter ended the trial with (the prior itself if it never updated).
-  const ArxModel current = estimate ? estimate->model : prior_;
-  if (estimate) predictor_.observe(*estimate);
-  ArxModel next = predictor_.predict();
-  LearnOutcome out = apply(e_i, current.is_stable() ? current : next, next, predictor_.describe());
+  ArxModel current = estimate ? estimate->model : prior_;
+  const int guarded = predictor_.guarded();
+  if (estimate) predictor_.observe(*estimate, signals);
+  const ArxModel next = predictor_.predict();
+  std::string event;
+  if (predictor_.guarded() > guarded) event = "next model: " + predictor_.guard_reason();
+  // The law's G^_i passes the same guard as the prediction (docs/algorithm.md, "The model guard").
+  if (const std::string why = model_problem(current, nominal_, cfg_.predictor_config.guard());
+      !why.empty()) {
+    current = next;
+    ++current_fallbacks_;
+    event += (event.empty() ? "" : "; ") + std::string("current model: ") + why;
+  }
+  LearnOutcome out = apply(e_i, current, next, predictor_.describe());
+  if (cfg_.predictor == PredictorKind::automatic) out.scores = predictor_.scores();
+  out.guarded = predictor_.guarded() + current_fallbacks_;
+  out.guard_event = event;
   prior_ = next;
   return out;
 }
@@ -39,6 +55,7 @@ LearnOutcome AxisLearner::learn_with_models(const Eigen::VectorXd& e_i, const Ar
 LearnOutcome AxisLearner::apply(const Eigen::VectorXd& e_i, const ArxModel& current,
                                 const ArxModel& next, const std::string& predictor) {
   LearnOutcome out;
+  out.scores.fill(std::numeric_limits<double>::quiet_NaN());
   out.error = error_stats(e_i);
   out.current = current;
   out.next = next;
@@ -68,7 +85,8 @@ std::vector<std::pair<std::string, std::vector<double>>> AxisLearner::export_sta
   return {{"input", std::vector<double>(u_.data(), u_.data() + u_.size())},
           {"prior", prior},
           {"predictor", predictor_.export_state()},
-          {"guard", guard_.export_state()}};
+          {"guard", guard_.export_state()},
+          {"within_trial", planner_.export_state()}};
 }
 
 void AxisLearner::import_state(
@@ -90,6 +108,9 @@ void AxisLearner::import_state(
   }
   predictor_.import_state(find("predictor"));
   guard_.import_state(find("guard"));
+  for (const auto& [k, v] : state) {
+    if (k == "within_trial") planner_.import_state(v);  // absent in states before it existed
+  }
   u_ = Eigen::Map<const Eigen::VectorXd>(input.data(), static_cast<Eigen::Index>(input.size()));
   prior_ = ArxModel::from_theta(nominal_.na, nominal_.nb, prior.data());
 }

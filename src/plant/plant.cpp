@@ -70,13 +70,23 @@ PlantSample AxisPlant::begin_trial(int trial) {
   params_ = parameters(trial);
   x_hist_.assign(params_.a.size(), config_.x0);
   u_hist_.assign(params_.b.size(), 0.0);
+  delayed_.assign(static_cast<std::size_t>(config_.delay), 0.0);
+  lagged_ = 0.0;
   rng_.seed(
       mix_seed(seed_, static_cast<std::uint64_t>(axis_index_), static_cast<std::uint64_t>(trial)));
   normal_.reset();
   return {measure(), x_hist_.front()};
 }
 
-PlantSample AxisPlant::step(double u) {
+PlantSample AxisPlant::step(double u_cmd) {
+  // The actuator: lag, then the delay line; what comes out is what the mechanics receive.
+  lagged_ = config_.actuator_lag * lagged_ + (1.0 - config_.actuator_lag) * u_cmd;
+  double u = lagged_;
+  if (!delayed_.empty()) {
+    u = delayed_.back();
+    for (std::size_t j = delayed_.size() - 1; j > 0; --j) delayed_[j] = delayed_[j - 1];
+    delayed_[0] = lagged_;
+  }
   // Shift u(k) into the input history, then x(k+1) from the difference equation.
   for (std::size_t j = u_hist_.size() - 1; j > 0; --j) u_hist_[j] = u_hist_[j - 1];
   u_hist_[0] = u;

@@ -22,12 +22,10 @@ RealtimeResult apply_realtime(const RealtimeRequest& r, std::size_t stack_bytes)
   if (r.lock_memory) {
     if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
       out.memory_locked = true;
-      // Freed memory stays in the process (never trimmed or unmapped) and large blocks come
-      // from the heap, not from mmap: once the first trial has reached the high-water mark, the
-      // learner's per-trial matrices reuse locked, resident pages instead of having the kernel
-      // map, zero and lock new ones each trial. That kernel work is not preemptible throughout,
-      // and it delayed SCHED_FIFO wake-ups on the CPU doing it by milliseconds (the soak: p99 of
-      // cyclictest on the learner's CPU 3269 and 3288 us without this, 303 and 229 us with it).
+      // Freed memory stays in the process and large blocks come from the heap, not mmap: after
+      // the first trial the learner's matrices reuse locked, resident pages instead of having
+      // the kernel map, zero and lock new ones each trial, work that is not preemptible
+      // throughout and delays SCHED_FIFO wake-ups on that CPU.
       mallopt(M_TRIM_THRESHOLD, -1);
       mallopt(M_MMAP_MAX, 0);
     } else {

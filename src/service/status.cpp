@@ -54,7 +54,7 @@ std::optional<std::string> event_status(const daemon::Event& e, const daemon::Da
         case L::stopped:
           return "stopped in trial " + trial + "; drives disabled";
         default:
-          // States added later (e.g. by the operations work) are shown by name.
+          // Any other state is shown by name.
           return std::string(daemon::to_string(e.state)) + " (trial " + trial + ")";
       }
     case T::fault: {
@@ -79,9 +79,24 @@ std::optional<std::string> event_status(const daemon::Event& e, const daemon::Da
       return std::string("fault reset by command (") + daemon::to_string(e.reason) +
              "): bringing the drives up again, trial " + trial + " runs again";
     default:
-      // realtime (logged, and the journal shows it) and event types added later.
+      // realtime (logged, and the journal shows it) and any other event type.
       return std::nullopt;
   }
+}
+
+std::string on_disk_text(const daemon::PersistStatus& p) {
+  if (p.on_disk_next_trial < 0) return "no learned state on disk (a restart starts at trial 0)";
+  if (p.on_disk_next_trial == 0) return "the state on disk resumes at trial 0 (nothing learned)";
+  const std::string next = std::to_string(p.on_disk_next_trial);
+  return "the state on disk resumes at trial " + next + " (learned up to trial " +
+         std::to_string(p.on_disk_next_trial - 1) + ")";
+}
+
+std::string persist_note(const daemon::PersistStatus& p) {
+  if (!p.unsaved) return "";
+  return std::string(p.holding ? "; HOLDING AT HOME until the learned state can be written ("
+                               : "; LEARNED STATE NOT SAVED (") +
+         p.last_error + "): " + on_disk_text(p);
 }
 
 }  // namespace akfilc::service

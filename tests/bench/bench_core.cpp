@@ -10,6 +10,7 @@
 #include <akfilc/estimation/parameter_filter.hpp>
 #include <akfilc/learning/ilc_law.hpp>
 #include <akfilc/learning/solver.hpp>
+#include <akfilc/learning/within_trial.hpp>
 #include <akfilc/plant/plant.hpp>
 
 using namespace akfilc;
@@ -92,6 +93,32 @@ void BM_AxisEstimatorStep(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_AxisEstimatorStep);
+
+// The estimator step plus the within-trial correction (spec 9) of the next input: what the
+// correction adds to a tick per axis, against BM_AxisEstimatorStep.
+void BM_AxisEstimatorStepWithCorrection(benchmark::State& state) {
+  const Data d = trial_data(4096);
+  const ArxModel nom = paper_x();
+  AxisEstimator est(nom, 0.0, {}, {});
+  est.begin_trial(nom, d.y[0]);
+  WithinTrialCorrection c;
+  CorrectionPlan plan;
+  plan.gain = 0.6;
+  plan.clip = 0.2;
+  c.begin_trial(plan, 2.0);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(est.step(d.u[k], d.y[k + 1]));
+    benchmark::DoNotOptimize(
+        c.input(static_cast<int>(k), d.u[k], d.y[k + 1], 0.0, true, est.parameter_filter()));
+    if (++k == d.u.size()) {
+      k = 0;
+      est.begin_trial(est.model(), d.y[0]);
+      c.begin_trial(plan, 2.0);
+    }
+  }
+}
+BENCHMARK(BM_AxisEstimatorStepWithCorrection);
 
 Eigen::VectorXd smooth_error(int n) {
   Eigen::VectorXd e(n);

@@ -3,6 +3,7 @@
 add_executable(akfilc_can_tests
   frame_test.cpp
   canopen_test.cpp
+  sdo_test.cpp
   cia402_test.cpp
   in_memory_bus_test.cpp
   socketcan_missing_test.cpp

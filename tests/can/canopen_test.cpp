@@ -136,10 +136,10 @@ std::vector<std::tuple<Frame, Reject>> malformed() {
       {Frame::standard(0x701, {0x06}), Reject::unknown_nmt_state},
       {Frame::standard(0x701, {0x85}), Reject::unknown_nmt_state},  // node-guarding toggle bit
       {Frame::standard(0x081, {0, 0, 0, 0, 0, 0, 0}), Reject::wrong_dlc},
-      {Frame::standard(0x281, {0, 0, 0, 0, 0, 0}), Reject::unknown_id},                 // TPDO2
-      {Frame::standard(0x581, {0x40, 0x41, 0x60, 0, 0, 0, 0, 0}), Reject::unknown_id},  // SDO
-      {Frame::standard(0x100, {0, 0, 0, 0, 0, 0}), Reject::unknown_id},                 // TIME
-      {Frame::standard(0x7E5, {0x04}), Reject::unknown_id},                             // LSS
+      {Frame::standard(0x281, {0, 0, 0, 0, 0, 0}), Reject::unknown_id},  // TPDO2
+      {Frame::standard(0x301, {0, 0, 0, 0, 0, 0}), Reject::unknown_id},  // RPDO2
+      {Frame::standard(0x100, {0, 0, 0, 0, 0, 0}), Reject::unknown_id},  // TIME
+      {Frame::standard(0x7E5, {0x04}), Reject::unknown_id},              // LSS
       {ext, Reject::extended_frame},
       {rtr, Reject::remote_frame},
       {err, Reject::error_frame},
@@ -198,15 +198,24 @@ TEST(Decode, ArbitraryFramesAreSafeAndAcceptedOnesAreExact) {
     }
     // Bias towards the protocol's own ids and lengths, so acceptance is exercised too.
     if (i % 2 == 0) {
-      static constexpr std::uint32_t bases[] = {0x000, 0x080, 0x180, 0x200, 0x700};
-      f.id = bases[rng() % 5] + (f.id & 0x7F);
+      static constexpr std::uint32_t bases[] = {0x000, 0x080, 0x180, 0x200, 0x700, 0x580, 0x600};
+      f.id = bases[rng() % 7] + (f.id & 0x7F);
       f.dlc = static_cast<std::uint8_t>(rng() % 9);
       f.remote = f.extended = false;
     }
     const DecodeResult r = d.decode(f);
     if (r.ok()) {
       ++accepted;
-      EXPECT_EQ(encode(r.message()), f) << to_string(f);
+      if (const auto* sdo = r.get<Sdo>()) {
+        // CiA 301 leaves the bytes an SDO command does not use undefined (drives send anything
+        // there): the decoder ignores them, encode writes 0, and the value survives the wire.
+        EXPECT_EQ(f.data[0] >> 5, encode(r.message()).data[0] >> 5) << to_string(f);
+        const DecodeResult again = decode(encode(r.message()));
+        ASSERT_NE(again.get<Sdo>(), nullptr) << to_string(f);
+        EXPECT_EQ(*again.get<Sdo>(), *sdo) << to_string(f);
+      } else {
+        EXPECT_EQ(encode(r.message()), f) << to_string(f);
+      }
     }
   }
   EXPECT_GT(accepted, 1000);

@@ -5,6 +5,7 @@
 // with a reason.
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -72,6 +73,50 @@ TEST(DaemonCommands, PauseHoldsAtHomeWithoutASyncAndResumeContinues) {
   for (std::size_t i = 0; i < reports.size(); ++i) EXPECT_EQ(reports[i].trial, std::int64_t(i));
   for (const auto& e : h.events())
     EXPECT_NE(e.type, daemon::Event::Type::learning_late) << "a pause is not learning being late";
+}
+
+TEST(DaemonCommands, APersistHoldSendsNoSyncSaysWhyToResumeAndGoesOnOnceWritten) {
+  auto cfg = idle_config("cmd_persist_hold", 4);
+  cfg.trial.on_persist_failure = daemon::TrialConfig::OnPersistFailure::pause;
+  // The state directory lies under a regular file: every write fails until it is removed.
+  std::filesystem::create_directories(cfg.state_dir);
+  const std::string blocker = cfg.state_dir + "/blocker";
+  { std::ofstream(blocker) << "not a directory"; }
+  cfg.state_dir = blocker + "/state";
+  test::Harness h(cfg, nullptr);
+  h.ctl().start();
+  ASSERT_TRUE(wait_for(
+      h, [&] { return h.ctl().state() == Lifecycle::paused && h.ctl().persist_status().holding; }));
+  const std::int64_t held = h.ctl().next_trial();
+  const std::size_t syncs_at_hold = syncs(h.frames());
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // a retry, failing again
+  h.drain();
+  const daemon::PersistStatus p = h.ctl().persist_status();
+  EXPECT_TRUE(p.unsaved && p.holding);
+  EXPECT_EQ(p.on_disk_next_trial, -1);
+  EXPECT_NE(p.last_error.find("Not a directory"), std::string::npos) << p.last_error;
+  EXPECT_EQ(h.ctl().state(), Lifecycle::paused);
+  EXPECT_EQ(h.ctl().next_trial(), held) << "a trial ran while the state could not be written";
+  EXPECT_EQ(syncs(h.frames()), syncs_at_hold) << "SYNC sent while held: the axes moved";
+  const auto resume = h.ctl().request_resume();
+  EXPECT_FALSE(resume.accepted);
+  EXPECT_NE(resume.reason.find("held at home until the learned state can be written"),
+            std::string::npos)
+      << resume.reason;
+
+  std::filesystem::remove(blocker);  // the next retry writes and the trials go on by themselves
+  ASSERT_TRUE(wait_for(h, [&] { return h.ctl().state() == Lifecycle::finished; }));
+  const auto reports = h.wait(1.0);
+  ASSERT_EQ(reports.size(), 4U);
+  const daemon::PersistStatus after = h.ctl().persist_status();
+  EXPECT_FALSE(after.unsaved || after.holding);
+  EXPECT_EQ(after.on_disk_next_trial, 4);
+  EXPECT_EQ(after.failures, static_cast<std::uint64_t>(held));  // each trial's write before
+  const auto st = persistence::load_state(cfg.state_dir, daemon::learning_hash(cfg));
+  ASSERT_EQ(st.status, persistence::LoadStatus::loaded) << st.message;
+  EXPECT_EQ(st.state.next_trial, 4);
+  for (const auto& e : h.events())
+    EXPECT_NE(e.type, daemon::Event::Type::learning_late) << "a hold is not learning being late";
 }
 
 TEST(DaemonCommands, StartRunsMoreTrialsOnceFinishedAndIsRefusedWhileRunning) {

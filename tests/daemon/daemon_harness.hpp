@@ -1,6 +1,8 @@
 #pragma once
 // Runs the daemon's Controller in-process against the simulated drives on the in-memory bus,
-// with a spy endpoint that records every frame on the bus (what candump would show).
+// with a spy endpoint that records every frame on the bus (what candump would show). The drives
+// run in lockstep with the loop (lockstep_drives.hpp): a sample is missing only when a test's
+// fault injection lost it, never because the machine was busy.
 
 #include <atomic>
 #include <filesystem>
@@ -9,11 +11,12 @@
 #include <thread>
 #include <vector>
 
+#include "../support/lockstep_drives.hpp"
 #include <akfilc/can/in_memory_bus.hpp>
 #include <akfilc/daemon/config.hpp>
 #include <akfilc/daemon/controller.hpp>
-#include <akfilc/drive/drive_sim.hpp>
 #include <akfilc/runtime/realtime.hpp>
+#include <akfilc/simulation/drive_sim.hpp>
 
 namespace akfilc::test {
 
@@ -44,7 +47,11 @@ class Harness {
   /// record_frames: keep every frame on the bus for frames() (off for long runs: it grows).
   Harness(const daemon::DaemonConfig& cfg, const persistence::LearningState* restored,
           daemon::LoopHooks hooks = {}, bool record_frames = true)
-      : bus_(4096), master_ep_(bus_.connect()), sim_ep_(bus_.connect()), spy_ep_(bus_.connect()) {
+      : bus_(4096),
+        master_ep_(bus_.connect()),
+        lockstep_(*master_ep_, drives_, kLockstepMaxWait),
+        sim_ep_(bus_.connect()),
+        spy_ep_(bus_.connect()) {
     restart_drives(cfg, static_cast<int>(restored != nullptr ? restored->next_trial : 0));
     spy_thread_ = std::thread([this, record_frames] {
       can::Frame f;
@@ -55,7 +62,7 @@ class Harness {
         }
       }
     });
-    ctl_ = std::make_unique<daemon::Controller>(cfg, *master_ep_, restored, hooks);
+    ctl_ = std::make_unique<daemon::Controller>(cfg, lockstep_, restored, hooks);
   }
   ~Harness() {
     ctl_->request_stop();
@@ -67,23 +74,17 @@ class Harness {
   daemon::Controller& ctl() { return *ctl_; }
 
   /// The drives' process dies: nothing more from them (heartbeat, TPDO), as after a kill -9.
-  void kill_drives() {
-    sim_stop_ = true;
-    if (sim_thread_.joinable()) sim_thread_.join();
-  }
+  void kill_drives() { drives_.stop(); }
   /// A new drive process (fresh nodes: boot-up, pre-operational), starting at `first_trial`.
   void restart_drives(const daemon::DaemonConfig& cfg, int first_trial) {
     kill_drives();
-    sim_stop_ = false;
     drive::DriveSimConfig sc = cfg.bus.simulation;
     sc.first_trial = first_trial;
     sim_ = std::make_unique<drive::DriveSimulator>(sc);
     sim_ep_ = bus_.connect();  // as a new process opens a new socket: nothing stale queued
-    sim_thread_ = std::thread([this, prio = cfg.realtime.priority] {
-      // The drives answer each SYNC at once on a real bus: just below the loop's priority.
-      if (prio > 1) runtime::apply_realtime({prio - 1, -1, false});
-      sim_->run(*sim_ep_, sim_stop_);
-    });
+    // The drives answer each SYNC at once on a real bus: just below the loop's priority.
+    const int prio = cfg.realtime.priority;
+    drives_.start(*sim_, *sim_ep_, prio > 1 ? prio - 1 : 0);
   }
   /// A frame from a third node, e.g. an error frame (the bus reports bus-off to every endpoint).
   void inject(const can::Frame& f) { (void)spy_ep_->send(f); }
@@ -122,15 +123,22 @@ class Harness {
     return frames_;
   }
   const drive::DriveSimulator& sim() const { return *sim_; }
+  /// SYNCs the live drives had not taken within kLockstepMaxWait (the sample is then missing).
+  std::uint64_t lockstep_timeouts() const { return lockstep_.timeouts(); }
 
  private:
   can::InMemoryBus bus_;
-  std::unique_ptr<can::InMemoryEndpoint> master_ep_, sim_ep_, spy_ep_;
+  // Reached only if the drive thread hangs. A live one can be held off for seconds: under ASan on
+  // two cores, two tests' SCHED_FIFO loops overrunning at 1 kHz starve the ordinary threads.
+  static constexpr std::chrono::seconds kLockstepMaxWait{30};
+  std::unique_ptr<can::InMemoryEndpoint> master_ep_;
+  DriveThread drives_;
+  LockstepBus lockstep_;
+  std::unique_ptr<can::InMemoryEndpoint> sim_ep_, spy_ep_;
   std::unique_ptr<drive::DriveSimulator> sim_;
   std::atomic<bool> stop_{false};
-  std::atomic<bool> sim_stop_{false};
   bool stop_on_fault_ = true;
-  std::thread sim_thread_, spy_thread_;
+  std::thread spy_thread_;
   std::mutex m_;
   std::vector<can::Frame> frames_;
   std::unique_ptr<daemon::Controller> ctl_;

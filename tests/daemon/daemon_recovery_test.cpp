@@ -68,8 +68,9 @@ void expect_every_trial_once(const std::vector<daemon::TrialReport>& reports, in
               static_cast<unsigned long long>(ctl.stats().rejected_samples.load()),
               static_cast<unsigned long long>(ctl.stats().overruns.load()));
   ASSERT_EQ(reports.size(), static_cast<std::size_t>(n));
-  // Learned unless its own samples were missing or rejected beyond trial.max_bad_fraction (which
-  // a loaded machine can cause at these rates); the fault and the reset never cost a trial.
+  // Learned unless its own samples were missing or rejected beyond trial.max_bad_fraction (with
+  // the drives in lockstep, only drives that died can cause it); the fault and the reset never
+  // cost a trial.
   const double limit = cfg.trial.max_bad_fraction * (cfg.trial.samples + 1);
   for (int i = 0; i < n; ++i) {
     const auto& r = reports[static_cast<std::size_t>(i)];
@@ -213,7 +214,15 @@ TEST(DaemonRecovery, ResetWhileTheDrivesAreStillGoneFaultsAgainAtTheBringUp) {
   ASSERT_TRUE(h.ctl().request_reset_fault().accepted);
   ASSERT_TRUE(wait_for([&] { return h.ctl().state() == Lifecycle::connecting; }, 2.0));
   ASSERT_TRUE(wait_for([&] { return h.ctl().state() == Lifecycle::fault; }, 5.0));
-  EXPECT_EQ(h.ctl().fault_reason(), FaultReason::bring_up_failed);
+  // The bring-up's first step, the commissioning by SDO, finds no drive to answer.
+  EXPECT_EQ(h.ctl().fault_reason(), FaultReason::commissioning);
+  h.drain();
+  const daemon::Event* last = nullptr;
+  for (const auto& e : h.events()) {
+    if (e.type == daemon::Event::Type::fault) last = &e;
+  }
+  ASSERT_NE(last, nullptr);
+  EXPECT_EQ(last->sdo.kind, drive::SdoFailure::Kind::timeout) << drive::describe(last->sdo);
   expect_nothing_moves_in_fault(h);
   // The drives come back: a second reset brings them up and the run completes.
   h.restart_drives(cfg, 0);

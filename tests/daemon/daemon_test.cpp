@@ -31,7 +31,6 @@ double mean_mae(const std::vector<daemon::TrialReport>& r, std::size_t axis, std
 
 TEST(Daemon, EndToEndMatchesTheOfflineExperiment) {
   auto cfg = test::fast_config(test::fresh_dir("d_e2e"), 30);
-  cfg.trial.period = 0.002;  // 500 Hz: 12 s for 30 trials, and replies rarely miss their tick
   test::Harness h(cfg, nullptr);
   const auto reports = h.run();
   ASSERT_EQ(reports.size(), 30U) << daemon::to_string(h.ctl().state()) << ": "
@@ -52,17 +51,40 @@ TEST(Daemon, EndToEndMatchesTheOfflineExperiment) {
     EXPECT_GT(daemon_mae, offline_mae / 1.5) << "axis " << j;
     EXPECT_LT(reports.back().mae[j], 1.5 * offline.trials[29][j].mae) << "axis " << j;
   }
-  // On a shared machine a reply may miss its tick now and then; it is then missing (the SYNC
-  // counter tells a late one), never taken for the next sample: 66 of 12060 axis-samples on a
-  // loaded CI run; 2 % is far below what would stop learning (5 % per trial). Rejections as
-  // impossible jumps: none on a free machine, a few dozen seen under heavy parallel load (cause
-  // open, issue 6); the MAE bounds above are what a user sees.
-  EXPECT_LT(h.ctl().stats().missing_feedback.load(), 30U * 2U * 201U / 50U);
-  EXPECT_LT(h.ctl().stats().rejected_samples.load(), 30U * 2U * 201U / 100U);
+  // Lockstep drives and no fault injected: every sample arrives, in its own tick, however busy
+  // the machine is. Any missing, late or rejected sample is the controller's or the bus's doing.
+  EXPECT_EQ(h.lockstep_timeouts(), 0U);
+  EXPECT_EQ(h.ctl().stats().missing_feedback.load(), 0U);
+  EXPECT_EQ(h.ctl().stats().late_replies.load(), 0U);
+  EXPECT_EQ(h.ctl().stats().rejected_samples.load(), 0U);
+  for (const auto& r : reports) EXPECT_TRUE(r.learned) << "trial " << r.trial;
   // Learned state persisted after every trial: resume point is trial 30.
   const auto st = persistence::load_state(cfg.state_dir, daemon::learning_hash(cfg));
   ASSERT_EQ(st.status, persistence::LoadStatus::loaded) << st.message;
   EXPECT_EQ(st.state.next_trial, 30);
+}
+
+TEST(Daemon, WithinTrialCorrectionConvergesAsTheOfflineExperiment) {
+  // learning.within_trial: inverse in the loop, as akf-ilc-sim's akf-auto-wt (spec section 9).
+  auto cfg = test::fast_config(test::fresh_dir("d_wt"), 30);
+  cfg.learning.within_trial.mode = WithinTrialMode::inverse;
+  for (auto& ax : cfg.axes) ax.within_trial = cfg.learning.within_trial;
+  test::Harness h(cfg, nullptr);
+  const auto reports = h.run();
+  ASSERT_EQ(reports.size(), 30U) << daemon::to_string(h.ctl().fault_reason());
+  Scenario s = builtin_scenario("paper");
+  s.trials = 30;
+  const MethodRun offline = run_method(s, Method::akf_auto_wt);
+  const MethodRun plain = run_method(s, Method::akf_auto);
+  for (std::size_t j = 0; j < 2; ++j) {
+    const double daemon_mae = mean_mae(reports, j, 20);
+    const double offline_mae = offline.steady_mae(static_cast<int>(j), 20);
+    EXPECT_LT(daemon_mae, 1.2 * offline_mae) << "axis " << j;
+    EXPECT_GT(daemon_mae, offline_mae / 1.2) << "axis " << j;
+    EXPECT_LT(daemon_mae, 0.6 * plain.steady_mae(static_cast<int>(j), 20)) << "axis " << j;
+    EXPECT_DOUBLE_EQ(reports.front().axes[j].wt_gain, 0.0);  // off in trial 0
+    EXPECT_GT(reports.back().axes[j].wt_active, 150);
+  }
 }
 
 namespace {
@@ -75,9 +97,12 @@ void disarm() {
 }
 }  // namespace
 
-TEST(Daemon, LoopAllocatesNothingAndLocksNoMutexDuringATrial) {
+class LoopAllocation : public ::testing::TestWithParam<WithinTrialMode> {};
+
+TEST_P(LoopAllocation, NothingAndLocksNoMutexDuringATrial) {
   AKFILC_SKIP_WITHOUT_ALLOCATION_COUNTER();
-  const auto cfg = test::fast_config(test::fresh_dir("d_alloc"), 4);
+  auto cfg = test::fast_config(test::fresh_dir("d_alloc"), 4);
+  for (auto& ax : cfg.axes) ax.within_trial.mode = GetParam();  // with the correction on, too
   std::size_t allocations = 0;
   std::size_t locks = 0;
   {
@@ -104,101 +129,113 @@ TEST(Daemon, LoopAllocatesNothingAndLocksNoMutexDuringATrial) {
   EXPECT_EQ(locks, 0U) << "mutex locks on the loop thread during a trial";
 }
 
-TEST(Daemon, StopMidTrialQuickStopsPersistsAndResumesBitForBit) {
-  // Reference: six trials without interruption. N = 50 at 200 Hz: short trials, and a period
-  // long enough that replies are seldom late on a loaded test machine. Bit for bit needs every
-  // reply in time in all three runs: a missed one is bridged and changes that trial (CI once
-  // compared such a trial). Such an attempt proves nothing either way and is run again, up to
-  // five times (a VM stall of tens of ms loses replies at 200 Hz); a difference between clean runs
-  // fails at once.
-  auto shorter = [](daemon::DaemonConfig c) {
-    c.trial.samples = 50;
-    c.trial.reference = paper_reference(50);
-    c.trial.period = 0.005;
-    // The paper's profile in 50 samples moves 4x as far per sample as in 200: with the shipped
-    // max_step (0.01 m) its motion was rejected as impossible, 48 samples of each trial, so that
-    // no trial after the first was learned from (as akf-ilcd's tests do for N = 50: 0.05).
-    for (auto& ax : c.axes) ax.max_step = 0.05;
-    return c;
-  };
-  // Samples of the runs' trials recorded without a reply in time (each changes its trial).
-  const auto missed = [](const std::vector<daemon::TrialReport>& reports) {
-    std::uint64_t n = 0;
-    for (const auto& r : reports) n += r.bad_samples;
-    return n;
-  };
-  for (int attempt = 1;; ++attempt) {
-    const auto ref_cfg = shorter(test::fast_config(test::fresh_dir("d_ref"), 6));
-    std::vector<daemon::TrialReport> ref;
-    persistence::LearningState ref_final;
-    std::uint64_t missed_ref = 0, missed_stop = 0, missed_resumed = 0;
-    {
-      test::Harness h(ref_cfg, nullptr);
-      ref = h.run();
-      ref_final = h.ctl().learned_state();
-      missed_ref = missed(ref);
-    }
-    ASSERT_EQ(ref.size(), 6U);
-    for (const auto& r : ref) ASSERT_TRUE(r.learned) << "trial " << r.trial << " not learned from";
+INSTANTIATE_TEST_SUITE_P(Daemon, LoopAllocation,
+                         ::testing::Values(WithinTrialMode::off, WithinTrialMode::inverse),
+                         [](const ::testing::TestParamInfo<WithinTrialMode>& p) {
+                           return to_string(p.param);
+                         });
 
-    // Interrupted: stop in the middle of trial 3.
-    const std::string dir = test::fresh_dir("d_stop");
-    auto cfg = shorter(test::fast_config(dir, 6));
-    {
-      test::Harness h(cfg, nullptr);
-      h.ctl().start();
-      while (!(h.ctl().next_trial() == 3 && h.ctl().state() == Lifecycle::running)) {
-        std::this_thread::sleep_for(std::chrono::microseconds(200));
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));  // well inside the 51 ticks
-      const std::size_t before = h.frames().size();
-      h.ctl().request_stop();
-      const auto reports = h.wait();
-      EXPECT_EQ(reports.size(), 3U);
-      missed_stop = missed(reports);
-      EXPECT_EQ(h.ctl().state(), Lifecycle::stopped);
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      // On the bus after the stop: a quick stop and a disable voltage to every drive.
-      int quick_stops = 0, disables = 0;
-      const auto frames = h.frames();
-      for (std::size_t i = before; i < frames.size(); ++i) {
-        const auto r = can::canopen::decode(frames[i]);
-        if (const auto* p = r.get<can::canopen::Rpdo1>()) {
-          if (p->controlword == can::cia402::cw::kQuickStopCommand) ++quick_stops;
-          if (p->controlword == can::cia402::cw::kDisableVoltage) ++disables;
-        }
-      }
-      EXPECT_EQ(quick_stops, 2);
-      EXPECT_EQ(disables, 2);
-    }
-    const auto loaded = persistence::load_state(dir, daemon::learning_hash(cfg));
-    ASSERT_EQ(loaded.status, persistence::LoadStatus::loaded) << loaded.message;
-    EXPECT_EQ(loaded.state.next_trial, 3);
-    test::Harness h(cfg, &loaded.state);
-    const auto resumed = h.run();
-    ASSERT_EQ(resumed.size(), 3U);
-    missed_resumed = missed(resumed);
-    if (missed_ref + missed_stop + missed_resumed > 0) {
-      std::printf(
-          "attempt %d: samples without a reply in time (reference %llu, stopped %llu, resumed "
-          "%llu): "
-          "no bit-for-bit comparison possible\n",
-          attempt, static_cast<unsigned long long>(missed_ref),
-          static_cast<unsigned long long>(missed_stop),
-          static_cast<unsigned long long>(missed_resumed));
-      ASSERT_LT(attempt, 5) << "five attempts, none with every reply in time";
-      continue;
-    }
-    for (std::size_t i = 0; i < 3; ++i) {
-      EXPECT_EQ(resumed[i].trial, static_cast<std::int64_t>(3 + i));
-      for (std::size_t j = 0; j < 2; ++j)
-        EXPECT_EQ(resumed[i].mae[j], ref[3 + i].mae[j]) << "trial " << 3 + i;
-    }
-    const auto fin = h.ctl().learned_state();
-    for (std::size_t j = 0; j < 2; ++j)
-      EXPECT_EQ(fin.axes[j].get("input"), ref_final.axes[j].get("input"));
-    return;
+namespace {
+// N = 50 at 200 Hz: short trials. The paper's profile in 50 samples moves 4x as far per sample as
+// in 200, beyond the shipped max_step (0.01 m): 0.05, as akf-ilcd's tests use for N = 50.
+daemon::DaemonConfig shorter(daemon::DaemonConfig c) {
+  c.trial.samples = 50;
+  c.trial.reference = paper_reference(50);
+  c.trial.period = 0.005;
+  for (auto& ax : c.axes) ax.max_step = 0.05;
+  return c;
+}
+
+/// Samples of the trials recorded without their reply (each would change its trial).
+std::uint64_t bad_samples(const std::vector<daemon::TrialReport>& reports) {
+  std::uint64_t n = 0;
+  for (const auto& r : reports) n += r.bad_samples;
+  return n;
+}
+
+struct StoppedRun {
+  std::vector<daemon::TrialReport> reports;
+  Lifecycle state = Lifecycle::init;
+  int quick_stops = 0, disables = 0;
+};
+
+/// Stops the run ten ticks into trial 3. Where the stop lands is up to the scheduler of this
+/// (ordinary) thread: the caller judges the trial it landed in, reports.size().
+StoppedRun stop_in_trial_three(test::Harness& h) {
+  h.ctl().start();
+  while (!(h.ctl().next_trial() == 3 && h.ctl().state() == Lifecycle::running)) {
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
+  const std::uint64_t running_from = h.ctl().cycles();
+  while (h.ctl().cycles() < running_from + 10) {
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  const std::size_t before = h.frames().size();
+  h.ctl().request_stop();
+  StoppedRun out;
+  out.reports = h.wait();
+  out.state = h.ctl().state();
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  // On the bus after the stop: a quick stop and a disable voltage to every drive.
+  const auto frames = h.frames();
+  for (std::size_t i = before; i < frames.size(); ++i) {
+    const auto r = can::canopen::decode(frames[i]);
+    if (const auto* p = r.get<can::canopen::Rpdo1>()) {
+      if (p->controlword == can::cia402::cw::kQuickStopCommand) ++out.quick_stops;
+      if (p->controlword == can::cia402::cw::kDisableVoltage) ++out.disables;
+    }
+  }
+  return out;
+}
+}  // namespace
+
+TEST(Daemon, StopMidTrialQuickStopsPersistsAndResumesBitForBit) {
+  // Reference: six trials without interruption. Bit for bit needs every reply in its own tick in
+  // all three runs, which the lockstep drives guarantee: any bad sample fails.
+  const auto ref_cfg = shorter(test::fast_config(test::fresh_dir("d_ref"), 6));
+  std::vector<daemon::TrialReport> ref;
+  persistence::LearningState ref_final;
+  {
+    test::Harness h(ref_cfg, nullptr);
+    ref = h.run();
+    ref_final = h.ctl().learned_state();
+  }
+  ASSERT_EQ(ref.size(), 6U);
+  for (const auto& r : ref) ASSERT_TRUE(r.learned) << "trial " << r.trial << " not learned from";
+  EXPECT_EQ(bad_samples(ref), 0U);
+
+  // Interrupted in trial 3 (or, on a busy machine, a later one): its state file resumes there.
+  const std::string dir = test::fresh_dir("d_stop");
+  const auto cfg = shorter(test::fast_config(dir, 6));
+  std::size_t stopped_in = 0;
+  {
+    test::Harness h(cfg, nullptr);
+    const StoppedRun s = stop_in_trial_three(h);
+    stopped_in = s.reports.size();
+    std::printf("stopped in trial %zu\n", stopped_in);
+    ASSERT_GE(stopped_in, 3U);
+    ASSERT_LT(stopped_in, 6U) << "the stop came after the last trial";
+    EXPECT_EQ(s.state, Lifecycle::stopped);
+    EXPECT_EQ(bad_samples(s.reports), 0U);
+    EXPECT_EQ(s.quick_stops, 2);
+    EXPECT_EQ(s.disables, 2);
+  }
+  const auto loaded = persistence::load_state(dir, daemon::learning_hash(cfg));
+  ASSERT_EQ(loaded.status, persistence::LoadStatus::loaded) << loaded.message;
+  EXPECT_EQ(loaded.state.next_trial, static_cast<std::int64_t>(stopped_in));
+  test::Harness h(cfg, &loaded.state);
+  const auto resumed = h.run();
+  ASSERT_EQ(resumed.size(), 6U - stopped_in);
+  EXPECT_EQ(bad_samples(resumed), 0U);
+  for (std::size_t i = 0; i < resumed.size(); ++i) {
+    const std::size_t t = stopped_in + i;
+    EXPECT_EQ(resumed[i].trial, static_cast<std::int64_t>(t));
+    for (std::size_t j = 0; j < 2; ++j)
+      EXPECT_EQ(resumed[i].mae[j], ref[t].mae[j]) << "trial " << t;
+  }
+  const auto fin = h.ctl().learned_state();
+  for (std::size_t j = 0; j < 2; ++j)
+    EXPECT_EQ(fin.axes[j].get("input"), ref_final.axes[j].get("input"));
 }
 
 namespace {
@@ -207,7 +244,9 @@ struct FaultRun {
   Lifecycle state;
   FaultReason reason;
   std::vector<daemon::Event> events;
-  std::uint64_t rejected, missing;
+  std::uint64_t rejected, missing, late;
+  std::uint64_t dropped;   ///< frames the drives' loss fault dropped (TPDO1 and heartbeats)
+  std::uint64_t timeouts;  ///< SYNCs the lockstep drives did not take in time
 };
 FaultRun run_with(const std::string& name, const std::function<void(daemon::DaemonConfig&)>& change,
                   int trials, double timeout_s = 30.0) {
@@ -221,6 +260,10 @@ FaultRun run_with(const std::string& name, const std::function<void(daemon::Daem
   out.events = h.events();
   out.rejected = h.ctl().stats().rejected_samples.load();
   out.missing = h.ctl().stats().missing_feedback.load();
+  out.late = h.ctl().stats().late_replies.load();
+  h.kill_drives();  // their counters are read once their thread has ended
+  out.dropped = h.sim().stats().frames_dropped;
+  out.timeouts = h.lockstep_timeouts();
   return out;
 }
 const daemon::Event* find_fault(const std::vector<daemon::Event>& ev) {
@@ -272,8 +315,7 @@ TEST(DaemonSafety, FollowingErrorAboveTheLimitFaults) {
 }
 
 TEST(DaemonSafety, GlitchedPositionIsRejectedAndNeverLearnedFrom) {
-  // At 200 Hz: exactly one rejected sample is the assertion; at 1 kHz on a loaded machine an
-  // occasional extra rejection was seen (about 1 run in 5; left open in the issue-4 note).
+  // Exactly one rejected sample and none missing: the lockstep drives lose nothing of their own.
   const auto glitch = run_with(
       "d_glitch",
       [](auto& c) {
@@ -286,6 +328,8 @@ TEST(DaemonSafety, GlitchedPositionIsRejectedAndNeverLearnedFrom) {
       "d_clean", [](auto& c) { c.trial.period = 0.005; }, 6);
   EXPECT_EQ(glitch.state, Lifecycle::finished);
   EXPECT_EQ(glitch.rejected, 1U);
+  EXPECT_EQ(glitch.missing, 0U);
+  EXPECT_EQ(clean.rejected + clean.missing, 0U);
   ASSERT_EQ(glitch.reports.size(), 6U);
   EXPECT_TRUE(glitch.reports[2].learned);
   // One sample learned as "no correction" instead of the glitch: the run stays close to the clean
@@ -294,24 +338,30 @@ TEST(DaemonSafety, GlitchedPositionIsRejectedAndNeverLearnedFrom) {
 }
 
 TEST(DaemonSafety, HeavyFrameLossMeansTrialsAreNotLearnedFromAndNothingIsLost) {
+  // The drives drop heartbeats as well: at the shipped 0.25 s timeout two lost in a row (1 % a
+  // time, every 0.1 s) fault the run. This test is about the samples: 1 s needs ten in a row.
   const auto r = run_with(
-      "d_drop", [](auto& c) { c.bus.simulation.faults.drop_fraction = 0.10; }, 4);
+      "d_drop",
+      [](auto& c) {
+        c.bus.simulation.faults.drop_fraction = 0.10;
+        c.bus.heartbeat_timeout = 1.0;
+      },
+      4);
   EXPECT_GT(r.missing, 0U);
-  ASSERT_EQ(r.reports.size(), 4U);
+  EXPECT_LE(r.missing, r.dropped) << "every missing sample is a frame the drives dropped";
+  ASSERT_EQ(r.reports.size(), 4U) << "ended in " << daemon::to_string(r.state) << " ("
+                                  << daemon::to_string(r.reason) << ")";
   for (const auto& rep : r.reports)
     EXPECT_FALSE(rep.learned) << "trial " << rep.trial << " with about 10 % lost";
 }
 
 // Issue 6: 1 % of the drives' frames lost. Missing samples are marked and skipped by the filters,
 // every trial is still learned from (about 2 of 201 samples lost, under max_bad_fraction), and
-// the steady-state error stays within 2x of the lossless run's.
+// the steady-state error stays within 2x of the lossless run's. The drives run in lockstep, so
+// the loss is exactly the injected one: the run's verdict does not depend on the machine's load.
 TEST(DaemonSafety, OnePercentFrameLossLearnsOnWithinTwiceTheLosslessError) {
   const auto set = [](double drop) {
     return [drop](daemon::DaemonConfig& c) {
-      // 500 Hz, as the end-to-end test; under a sanitizer kTimingScale times longer: at 500 Hz
-      // two ASan test processes on two cores miss feedback in bursts that leave whole trials
-      // unlearnable (up to 24 bad samples in one, beyond max_bad_fraction).
-      c.trial.period = 0.002 * test::kTimingScale;
       c.bus.simulation.faults.drop_fraction = drop;
       // What is tested is learning under loss, not the heartbeat: 0.35 s at the 0.1 s producer
       // period tolerates two lost heartbeats in a row. The shipped 0.25 s tolerates one, and at
@@ -319,7 +369,7 @@ TEST(DaemonSafety, OnePercentFrameLossLearnsOnWithinTwiceTheLosslessError) {
       c.bus.heartbeat_timeout = 0.35;
     };
   };
-  // 12 s each when the machine is free; the timeout leaves room for a loaded one.
+  // 6 s each when the machine is free; the timeout leaves room for a loaded one.
   const auto lossy = run_with("d_drop1", set(0.01), 30, 120.0);
   const auto clean = run_with("d_drop0", set(0.0), 30, 120.0);
   ASSERT_EQ(lossy.reports.size(), 30U)
@@ -328,9 +378,11 @@ TEST(DaemonSafety, OnePercentFrameLossLearnsOnWithinTwiceTheLosslessError) {
       << daemon::to_string(clean.state) << ": " << daemon::to_string(clean.reason);
   EXPECT_EQ(lossy.state, Lifecycle::finished);
   EXPECT_GT(lossy.missing, 30U * 2U * 201U / 200U) << "about 1 % of 2 x 201 samples per trial";
-  // Lost frames count as missing. Rejections as impossible jumps: none when the machine is free;
-  // on a loaded CI machine up to 113 were seen in one run (cause open, issue 6), so bound them.
-  EXPECT_LT(lossy.rejected, 30U * 2U * 201U / 50U);
+  // Only what the drives dropped is missing (the rest of what they dropped were heartbeats), and
+  // a lost sample is never taken for a late or impossible one; the lossless run misses nothing.
+  EXPECT_LE(lossy.missing, lossy.dropped);
+  EXPECT_EQ(lossy.late + lossy.rejected + lossy.timeouts, 0U);
+  EXPECT_EQ(clean.missing + clean.late + clean.rejected + clean.timeouts, 0U);
   for (const auto& r : lossy.reports) EXPECT_TRUE(r.learned) << "trial " << r.trial;
   for (std::size_t j = 0; j < 2; ++j) {
     const double with_loss = mean_mae(lossy.reports, j, 20);

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -15,8 +16,8 @@
 
 #include <akfilc/config/yaml_reader.hpp>
 #include <akfilc/daemon/config.hpp>
-#include <akfilc/drive/drive_sim.hpp>
-#include <akfilc/experiment/scenario.hpp>
+#include <akfilc/simulation/drive_sim.hpp>
+#include <akfilc/simulation/scenario.hpp>
 
 using namespace akfilc;
 using namespace akfilc::daemon;
@@ -134,6 +135,8 @@ TEST(ShippedConfig, DefaultSpellsOutTheBuiltInDefaults) {
   EXPECT_EQ(shipped.trial.learning_timeout, minimal.trial.learning_timeout);
   EXPECT_EQ(shipped.trial.on_fault, minimal.trial.on_fault);
   EXPECT_EQ(minimal.trial.on_fault, TrialConfig::OnFault::exit);
+  EXPECT_EQ(shipped.trial.on_persist_failure, minimal.trial.on_persist_failure);
+  EXPECT_EQ(minimal.trial.on_persist_failure, TrialConfig::OnPersistFailure::cont);
   EXPECT_EQ(shipped.bus.heartbeat_timeout, minimal.bus.heartbeat_timeout);
   EXPECT_EQ(shipped.bus.bring_up_timeout, minimal.bus.bring_up_timeout);
   EXPECT_EQ(shipped.bus.simulation.heartbeat_period, minimal.bus.simulation.heartbeat_period);
@@ -195,16 +198,14 @@ TEST(ShippedConfig, VcanMatchesTheDriveSimProcess) {
   EXPECT_EQ(learning_hash(c), learning_hash(load_daemon_config(source("config/default.yaml"))));
 }
 
-TEST(ShippedConfig, HardwareExampleLoads) {
-  const DaemonConfig c = load_daemon_config(source("config/hardware-example.yaml"));
-  EXPECT_EQ(c.bus.backend, BusBackend::socketcan);
-  EXPECT_EQ(c.bus.interface, "can0");
-  EXPECT_EQ(c.trial.trials, 0);
-  EXPECT_EQ(c.state_dir, "/var/lib/akf-ilc");
-  EXPECT_TRUE(c.bus.simulation.axes.empty());
-  // A service waits in Fault for an operator's reset-fault rather than exiting.
-  EXPECT_EQ(c.trial.on_fault, TrialConfig::OnFault::wait);
-  EXPECT_TRUE(c.dds.enabled);
+// dds.enabled: false creates no participant: the section's file need not exist (a controller
+// without DDS files installed), while with DDS on the same file is refused (BrokenConfig's
+// dds_missing_xml). The section's keys are still checked.
+TEST(DaemonConfig, DdsOffIgnoresTheSectionsMissingFile) {
+  const DaemonConfig off = load_text("dds: {enabled: false, config: nowhere.xml}\n");
+  EXPECT_FALSE(off.dds.enabled);
+  EXPECT_THROW(load_text("dds: {enabled: true, config: nowhere.xml}\n"), ConfigError);
+  EXPECT_THROW(load_text("dds: {enabled: false, config: nowhere.xml, tracez: 1}\n"), ConfigError);
 }
 
 // The simulated tool's life: the paper's X axis (wear 0.01) has no gain left at trial 100; a
@@ -560,6 +561,7 @@ std::vector<BrokenCase> broken_cases() {
       {"machine_id_spaces", "machine_id: 'gantry one'\n", "machine_id"},
       {"when_done_bad", "trial: {when_done: stay}\n", "trial.when_done"},
       {"on_fault_bad", "trial: {on_fault: retry}\n", "trial.on_fault"},
+      {"on_persist_failure_bad", "trial: {on_persist_failure: stop}\n", "trial.on_persist_failure"},
       // waiting in Fault with no way to send reset-fault
       {"on_fault_wait_without_dds", "trial: {on_fault: wait}\ndds: {enabled: false}\n",
        "trial.on_fault"},
@@ -718,6 +720,29 @@ TEST(LearningHash, IsStableAndChangesWithWhatTheLearnedStateDependsOn) {
   EXPECT_NE(base, hash_of(replaced(kBase, "{name: X, node: 1, max_step: 0.05}",
                                    "{name: X, node: 1, max_step: 0.05, model: {numerator: "
                                    "[0.0007], denominator: [1, -0.9324]}}")));
+  // The within-trial correction shapes the applied input the law learns from (spec section 9).
+  EXPECT_NE(base, hash_of(replaced(kBase, "q: 1000", "q: 1000, within_trial: {mode: inverse}")));
+  EXPECT_NE(base, hash_of(replaced(kBase, "q: 1000", "q: 1000, within_trial: {gain: 0.5}")));
+  EXPECT_NE(base, hash_of(replaced(kBase, "{name: X, node: 1,",
+                                   "{name: X, node: 1, within_trial: {clip: 0.1},")));
+}
+
+TEST(WithinTrialConfig, AnAxisBlockOverridesTheLearningSection) {
+  TempDir dir;
+  const DaemonConfig c = load_daemon_config(dir.write(
+      "a.yaml",
+      replaced(replaced(kBase, "q: 1000", "q: 1000, within_trial: {mode: inverse, gain: 0.4}"),
+               "{name: X, node: 1,", "{name: X, node: 1, within_trial: {mode: off},")));
+  EXPECT_EQ(c.learning.within_trial.mode, WithinTrialMode::inverse);
+  EXPECT_EQ(c.axes[0].within_trial.mode, WithinTrialMode::off);
+  EXPECT_DOUBLE_EQ(c.axes[0].within_trial.gain, 0.4);  // the rest from the learning section
+  EXPECT_EQ(c.axes[1].within_trial.mode, WithinTrialMode::inverse);
+  EXPECT_THROW(load_daemon_config(dir.write(
+                   "b.yaml", replaced(kBase, "q: 1000", "q: 1000, within_trial: {gain: 1.5}"))),
+               ConfigError);
+  EXPECT_THROW(load_daemon_config(dir.write(
+                   "c.yaml", replaced(kBase, "q: 1000", "q: 1000, within_trial: {mode: pid}"))),
+               ConfigError);
 }
 
 TEST(LearningHash, ChangesWithTheAxisOrder) {
@@ -750,6 +775,10 @@ TEST(LearningHash, IgnoresWhatMayChangeBetweenRuns) {
   EXPECT_EQ(base, hash_of(replaced(kBase, "drop_fraction: 0", "drop_fraction: 0.2")));
   EXPECT_EQ(base, hash_of(replaced(kBase, "bus:\n", "bus:\n  seed: 7\n  heartbeat_timeout: 1\n")));
   EXPECT_EQ(base, hash_of(replaced(kBase, "trials: 50", "trials: 50, max_bad_fraction: 0.2")));
+  // How a failed write is handled changes nothing that is learned.
+  const std::string paused = replaced(kBase, "trials: 50", "trials: 50, on_persist_failure: pause");
+  EXPECT_EQ(load_text(paused).trial.on_persist_failure, TrialConfig::OnPersistFailure::pause);
+  EXPECT_EQ(base, hash_of(paused));
   // Safety limits may be tightened without discarding what was learned.
   EXPECT_EQ(base, hash_of(replaced(kBase, "{name: X, node: 1, max_step: 0.05}",
                                    "{name: X, node: 1, max_step: 0.05, u_max: 10, "
@@ -758,4 +787,115 @@ TEST(LearningHash, IgnoresWhatMayChangeBetweenRuns) {
   const std::string sock =
       std::string("bus: {backend: socketcan, interface: can0}\n") + kSocketcanAxes;
   EXPECT_EQ(hash_of(sock), hash_of(replaced(sock, "interface: can0", "interface: can1")));
+}
+
+// --- EDS files (axes[].eds) --------------------------------------------------------------------
+
+namespace {
+
+// config/vcan.yaml with its axes' EDS replaced by a copy of the shipped one with `from` -> `to`.
+std::string vcan_with_eds(TempDir& dir, const std::string& from, const std::string& to) {
+  std::ifstream in(std::string(AKFILC_SOURCE_DIR) + "/config/eds/akf-ilc-drive-sim.eds");
+  std::stringstream eds;
+  eds << in.rdbuf();
+  std::string text = eds.str();
+  if (!from.empty()) {
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+  }
+  const std::string eds_path = dir.write("drive.eds", text);
+  std::ifstream vin(std::string(AKFILC_SOURCE_DIR) + "/config/vcan.yaml");
+  std::stringstream v;
+  v << vin.rdbuf();
+  std::string yaml = v.str();
+  for (std::size_t at; (at = yaml.find("eds/akf-ilc-drive-sim.eds")) != std::string::npos;)
+    yaml.replace(at, std::string("eds/akf-ilc-drive-sim.eds").size(), eds_path);
+  const std::string dds = "config: dds/loopback.xml";
+  yaml.replace(yaml.find(dds), dds.size(),
+               "config: " + std::string(AKFILC_SOURCE_DIR) + "/config/dds/loopback.xml");
+  return dir.write("vcan.yaml", yaml);
+}
+
+}  // namespace
+
+TEST(EdsConfig, TheShippedVcanConfigurationPassesItsEds) {
+  const DaemonConfig c = load_daemon_config(std::string(AKFILC_SOURCE_DIR) + "/config/vcan.yaml");
+  ASSERT_EQ(c.axes.size(), 2U);
+  EXPECT_NE(c.axes[0].eds.find("config/eds/akf-ilc-drive-sim.eds"), std::string::npos);
+  EXPECT_EQ(c.axes[1].identity.vendor_id, 0x00000A1FU) << "hex in YAML";
+}
+
+TEST(EdsConfig, ABrokenEdsFailsNamingTheFileTheObjectAndWhatIsWrong) {
+  struct Case {
+    std::string from, to, problem;
+  };
+  const std::vector<Case> cases = {
+      {"[1017]\nParameterName=Producer heartbeat time", "[1019]\nParameterName=x",
+       "0x1017:00 (heartbeat producer time): not in the EDS; akf-ilcd writes it"},
+      {"ParameterName=Interpolation time index\nObjectType=0x7\nDataType=0x0002",
+       "ParameterName=Interpolation time index\nObjectType=0x7\nDataType=0x0005",
+       "0x60C2:02 (interpolation time index): DataType is UNSIGNED8 (0x0005), akf-ilcd writes "
+       "INTEGER8 (0x0002)"},
+      {"ParameterName=COB-ID used by TPDO\nObjectType=0x7\nDataType=0x0007\nAccessType=rw",
+       "ParameterName=COB-ID used by TPDO\nObjectType=0x7\nDataType=0x0007\nAccessType=const",
+       "0x1800:01 (TPDO1 COB-ID): AccessType is const; akf-ilcd writes it"},
+      {"VendorNumber=0x00000A1F", "VendorNumber=0x00000B00",
+       "[DeviceInfo] VendorNumber differs from identity.vendor_id"},
+      {"[1017]", "[1017", "INI syntax error"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.problem);
+    TempDir dir;
+    const std::string path = vcan_with_eds(dir, c.from, c.to);
+    try {
+      (void)load_daemon_config(path);
+      ADD_FAILURE() << "loaded";
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(e.file(), path);
+      EXPECT_EQ(e.key(), "axes[0].eds") << what;
+      EXPECT_NE(what.find((dir.path() / "drive.eds").string()), std::string::npos) << what;
+      EXPECT_NE(what.find(c.problem), std::string::npos) << what;
+    }
+  }
+}
+
+TEST(EdsConfig, SdoWritesAreCheckedAgainstTheTypeAndTheObjectsAkfIlcdOwns) {
+  TempDir dir;
+  const std::string base = vcan_with_eds(dir, "", "");
+  std::ifstream in(base);
+  std::stringstream s;
+  s << in.rdbuf();
+  const auto with = [&](const std::string& sdo) {
+    std::string yaml = s.str();
+    const std::string anchor = "    identity: {vendor_id: 0x00000A1F, product_code: 0x00000402}  #";
+    yaml.replace(yaml.find(anchor), 0, "    sdo: " + sdo + "\n");
+    return dir.write("sdo.yaml", yaml);
+  };
+  const DaemonConfig ok =
+      load_daemon_config(with("[{index: 0x6065, type: u32, value: 2000}, {index: 0x6072, type: "
+                              "UNSIGNED16, value: 900}]"));
+  ASSERT_EQ(ok.axes[0].sdo.size(), 2U);
+  EXPECT_EQ(ok.axes[0].sdo[1].size, 2);
+  EXPECT_EQ(ok.axes[0].sdo[1].data_type, 0x0006);
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"[{index: 0x6072, type: u16, value: 70000}]", "axes[0].sdo[0].value"},
+      {"[{index: 0x6072, type: u64, value: 1}]", "axes[0].sdo[0].type"},
+      {"[{index: 0x1017, type: u16, value: 50}]", "axes[0].sdo[0].index"},
+      {"[{index: 0x6072, value: 1}]", "axes[0].sdo[0].type"},
+      // Within the type but beyond the EDS's HighLimit of 0x6072 (3000).
+      {"[{index: 0x6072, type: u16, value: 4000}]", "axes[0].eds"},
+      // The EDS says 0x6065 is UNSIGNED32.
+      {"[{index: 0x6065, type: i16, value: 5}]", "axes[0].eds"},
+  };
+  for (const auto& [sdo, key] : bad) {
+    SCOPED_TRACE(sdo);
+    try {
+      (void)load_daemon_config(with(sdo));
+      ADD_FAILURE() << "loaded";
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.key(), key) << e.what();
+    }
+  }
 }

@@ -1,12 +1,13 @@
-# The real akf-ilcd as a separate process: signals, kill -9, --check-config, refused state files
-# (label daemon), and over vcan0 against akf-ilc-drive-sim (label hil, run in tools/vcan-vm).
+# The real akf-ilcd as a separate process: signals (every one that would end it), kill -9,
+# --check-config, refused state files, an unwritable state directory (label daemon), and over vcan0 against akf-ilc-drive-sim (label hil, run in tools/vcan-vm).
 set(_akfilcd_process_defs
   AKFILC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   AKFILC_DAEMON_PATH="$<TARGET_FILE:akf-ilcd>"
   AKFILC_DRIVE_SIM_PATH="$<TARGET_FILE:akf-ilc-drive-sim>"
   AKFILC_ARTIFACT_DIR="${PROJECT_BINARY_DIR}/artifacts")
 
-add_executable(akfilc_daemon_process_tests daemon_process_test.cpp)
+add_executable(akfilc_daemon_process_tests daemon_process_test.cpp daemon_signals_test.cpp
+               daemon_persist_test.cpp)
 target_link_libraries(akfilc_daemon_process_tests PRIVATE akfilc_daemon GTest::gtest_main
                       akfilc_warnings)
 target_compile_definitions(akfilc_daemon_process_tests PRIVATE ${_akfilcd_process_defs})

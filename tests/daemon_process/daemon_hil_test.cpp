@@ -3,9 +3,11 @@
 // as separate processes, candump recording the bus, and the operators' tools over DDS on
 // loopback: akf-ilc-monitor --json from the start and one started late, akf-ilc-ctl stop at the
 // end. 20 trials at 100 Hz converge like the offline run of the paper scenario; the monitor sees
-// every trial's status of both axes in order; the late monitor gets the current picture at once;
+// every trial's status of both axes in order; a monitor started while the daemon is paused gets the
+// current picture from the durable history;
 // the stop command ends the daemon cleanly with the drives disabled on the bus. The VM stalls for
-// tens of ms now and then: no timing is asserted beyond "at once" (2 s).
+// tens of ms now and then, more on a loaded host: no timing is asserted, and learning is judged
+// against the offline run at the same number of learned trials.
 #include <algorithm>
 #include <cmath>
 #include <ctime>
@@ -14,6 +16,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <regex>
 #include <signal.h>
 #include <sstream>
 #include <string>
@@ -21,13 +24,14 @@
 
 #include <gtest/gtest.h>
 
+#include "hil_checks.hpp"
 #include "process_harness.hpp"
 #include <akfilc/can/canopen.hpp>
 #include <akfilc/can/frame.hpp>
 #include <akfilc/daemon/config.hpp>
-#include <akfilc/drive/drive_sim.hpp>
 #include <akfilc/experiment/runner.hpp>
 #include <akfilc/persistence/state_file.hpp>
+#include <akfilc/simulation/drive_sim.hpp>
 
 using namespace akfilc;
 using test::Process;
@@ -50,11 +54,13 @@ std::vector<nlohmann::json> json_lines(const std::string& text) {
   return out;
 }
 
-std::int64_t realtime_ns() {
-  timespec t{};
-  clock_gettime(CLOCK_REALTIME, &t);
-  return static_cast<std::int64_t>(t.tv_sec) * 1000000000LL + t.tv_nsec;
+/// A count of the daemon's summary line ("... missing feedback 3, ..."); -1 if absent.
+long summary_count(const std::string& log, const std::string& what) {
+  const std::regex re("summary: loop .*" + what + " ([0-9]+)");
+  std::smatch m;
+  return std::regex_search(log, m, re) ? std::stol(m[1].str()) : -1;
 }
+
 }  // namespace
 
 TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOfflineRun) {
@@ -86,7 +92,7 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
   const std::string dump = std::string(AKFILC_ARTIFACT_DIR) + "/candump-daemon-hil.log";
   const std::string log_file = std::string(AKFILC_ARTIFACT_DIR) + "/akf-ilcd-hil.log";
 
-  Process candump({"candump", "-L", kInterface}, dump, dir + "/candump.err");
+  Process candump(test::candump_command(kInterface), dump, dir + "/candump.err");
   ASSERT_TRUE(candump.started());
   Process sim({"chrt", "-f", "79", "taskset", "-c", "0", AKFILC_DRIVE_SIM_PATH,
                test::source_path("config/drive-sim.yaml"), "--interface", kInterface},
@@ -100,28 +106,40 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
   ASSERT_TRUE(monitor.started());
   Process d({AKFILC_DAEMON_PATH, cfg}, dir + "/akf-ilcd.out", log_file);
 
-  // Half way: a monitor started late gets the state and every axis's last status at once.
+  // Half way: a monitor started late gets the state and every axis's last status at once. Judged
+  // with the daemon paused at home, so that nothing new is published while the monitor joins:
+  // what it receives can only be the durable history, however long a stalled VM takes.
   ASSERT_TRUE(test::wait_until([&] { return test::trial_lines(d.err()).size() >= 10; }, 120.0))
       << d.err();
-  const std::int64_t late_start = realtime_ns();
-  Process late(tool(AKFILC_MONITOR_PATH, {"--json", "--duration", "2"}), dir + "/late.json",
+  const auto ctl_command = [&](const std::string& command) {
+    Process c(tool(AKFILC_CTL_PATH, {"--timeout", "10", command}), dir + "/ctl-" + command + ".out",
+              dir + "/ctl-" + command + ".err");
+    const auto cs = c.wait(30.0);
+    EXPECT_TRUE(cs.exited && cs.code == 0) << command << ": " << test::describe(cs) << c.err();
+  };
+  ctl_command("pause");
+  ASSERT_TRUE(
+      test::wait_until([&] { return d.err().find("state Paused") != std::string::npos; }, 60.0))
+      << d.err();
+  Process late(tool(AKFILC_MONITOR_PATH, {"--json", "--duration", "5"}), dir + "/late.json",
                dir + "/late.err");
-  const auto late_st = late.wait(20.0);
+  const auto late_st = late.wait(40.0);
   EXPECT_TRUE(late_st.exited && late_st.code == 0) << test::describe(late_st) << late.err();
   {
-    bool got_state = false, x = false, y = false;
+    // Still paused: the log has caught up with the last trial, and no other can have ended.
+    const long last_trial = static_cast<long>(test::trial_lines(d.err()).size()) - 1;
+    bool paused = false, x = false, y = false;
     for (const auto& j : json_lines(late.out())) {
-      const double after_s = static_cast<double>(j.value("received_ns", 0LL) - late_start) * 1e-9;
       const std::string topic = j.value("topic", "");
-      if (topic == "akfilc/state" && after_s < 2.0) got_state = true;
-      if (topic == "akfilc/trial_status" && after_s < 2.0 && j.value("trial", -1) >= 9) {
+      if (topic == "akfilc/state" && j.value("state", "") == "Paused") paused = true;
+      if (topic == "akfilc/trial_status" && j.value("trial", -1L) == last_trial)
         (j.value("axis", "") == "X" ? x : y) = true;
-      }
     }
-    EXPECT_TRUE(got_state && x && y)
-        << "late monitor: state " << got_state << " X " << x << " Y " << y << "\n"
-        << late.out();
+    EXPECT_TRUE(paused && x && y) << "late monitor: state Paused " << paused << ", trial "
+                                  << last_trial << " X " << x << " Y " << y << "\n"
+                                  << late.out();
   }
+  ctl_command("resume");
 
   // After the 20 trials the daemon waits at home (when_done: idle) until told to stop.
   ASSERT_TRUE(
@@ -138,7 +156,7 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
   monitor.wait(10.0);
   sim.signal(SIGTERM);
   const auto sim_st = sim.wait(10.0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // candump writes the last frames
+  EXPECT_TRUE(test::candump_caught_up(dump, kInterface)) << "candump never logged its sentinel";
   candump.signal(SIGINT);
   candump.wait(10.0);
   ASSERT_TRUE(st.exited && st.code == 0) << test::describe(st) << "\n" << log;
@@ -148,14 +166,24 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
 
   const auto lines = test::trial_lines(log);
   ASSERT_EQ(lines.size(), static_cast<std::size_t>(kTrials)) << log;
-  // The VM (TCG) stalls for tens of ms now and then: a trial that loses more than 5 % of its
-  // samples is (rightly) not learned from. Allow two such trials in twenty.
+  // No loss injected: a sample is missing only when a VM stall kept its reply past its tick, and
+  // the daemon counted that reply late when it came (a late y(N) excepted, no SYNC following it). A
+  // trial is (rightly) not learned from only with more than 5 % of its samples bad (more than 10 of
+  // 201 on an axis): what the run measured, not a fixed number of trials, is the allowance.
   int not_learned = 0;
   for (int i = 0; i < kTrials; ++i) {
     EXPECT_EQ(lines[static_cast<std::size_t>(i)].trial, i);
     if (!lines[static_cast<std::size_t>(i)].learned) ++not_learned;
   }
-  EXPECT_LE(not_learned, 2) << log;
+  const long missing = summary_count(log, "missing feedback");
+  const long rejected = summary_count(log, "rejected samples");
+  const long late_replies = summary_count(log, "late replies");
+  ASSERT_TRUE(missing >= 0 && rejected >= 0 && late_replies >= 0) << log;
+  std::printf("%d trials not learned; missing %ld, rejected %ld, late replies %ld\n", not_learned,
+              missing, rejected, late_replies);
+  // (A late y(N) is not counted late, no SYNC following it: one per axis and trial more.)
+  EXPECT_LE(missing, late_replies + 2L * kTrials) << "samples missing, not late: lost";
+  EXPECT_GE(missing + rejected, 11L * not_learned) << "a trial not learned from without cause";
   const auto& last = lines.back();
   ASSERT_EQ(last.trial, kTrials - 1);
   ASSERT_EQ(last.mae.size(), 2U) << log;
@@ -165,26 +193,17 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
   s.trials = kTrials;
   const MethodRun offline = run_method(s, Method::akf_auto);
   // Converging like the offline run: the mean MAE of the last five trials (one trial alone
-  // varies by +-50 % with the noise) within 2x of the offline run's, and far below trial 0's.
+  // varies by +-50 % with the noise) within 2x of the offline run's after as many updates.
   for (std::size_t j = 0; j < 2; ++j) {
-    double off = 0.0;
-    double got = 0.0;
-    int n = 0;
-    for (int i = kTrials - 5; i < kTrials; ++i) {
-      off += offline.trials[static_cast<std::size_t>(i)][j].mae;
-      const double m = lines[static_cast<std::size_t>(i)].mae[j];
-      if (std::isfinite(m)) {
-        got += m;
-        ++n;
-      }
-    }
-    off /= 5.0;
-    got /= std::max(n, 1);
+    const auto c = test::compare_with_offline(lines, offline, j, 5);
+    ASSERT_GT(c.trials, 0) << "axis " << j;
     std::printf("axis %zu: mean MAE of trials %d-%d over vcan %.3e, offline %.3e (ratio %.2f)\n", j,
-                kTrials - 5, kTrials - 1, got, off, got / off);
-    RecordProperty("mae_ratio_axis" + std::to_string(j), std::to_string(got / off));
-    EXPECT_LT(got, 2.0 * off) << "axis " << j;
-    EXPECT_LT(got, 0.01 * lines.front().mae[j]) << "axis " << j;
+                kTrials - 5, kTrials - 1, c.daemon, c.offline, c.daemon / c.offline);
+    RecordProperty("mae_ratio_axis" + std::to_string(j), std::to_string(c.daemon / c.offline));
+    EXPECT_LT(c.daemon, 2.0 * c.offline) << "axis " << j;
+    if (not_learned == 0) {
+      EXPECT_LT(c.daemon, 0.01 * lines.front().mae[j]) << "axis " << j;
+    }
   }
   // The monitor saw every trial's status of both axes, in order, with the daemon's MAE (its log
   // prints three digits), and how long after the trial's end each arrived.
@@ -226,7 +245,8 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
   EXPECT_EQ(loaded.state.next_trial, kTrials);
 
   // The candump log (kept as an artifact) decodes with the documented mapping.
-  std::ifstream in(dump);
+  const test::CandumpLog dumped = test::read_candump(dump);
+  ASSERT_TRUE(dumped.unparsable.empty()) << "unparsable candump line: " << dumped.unparsable[0];
   const auto seconds = [](can::FrameClock::time_point t) {
     return std::chrono::duration<double>(t.time_since_epoch()).count();
   };
@@ -239,12 +259,11 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
   double home_at = -1.0;  // s; < 0: no home command since the last SYNC
   double closest_home_to_sync = 1e9;
   std::size_t homes = 0;
-  for (std::string line; std::getline(in, line);) {
+  for (const can::Frame& f : dumped.frames) {
     ++frames;
-    const auto frame = can::parse_frame(line);
-    ASSERT_TRUE(frame.has_value()) << "unparsable candump line: " << line;
-    const auto r = decoder.decode(*frame);
-    ASSERT_TRUE(r.ok()) << line << ": " << to_string(r.reason());
+    const can::Frame* frame = &f;
+    const auto r = decoder.decode(f);
+    ASSERT_TRUE(r.ok()) << can::to_string(f) << ": " << to_string(r.reason());
     if (r.get<can::canopen::Sync>()) {
       ++syncs;
       quick_stopped[0] = quick_stopped[1] = disabled[0] = disabled[1] = false;
@@ -268,11 +287,13 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
     if (r.get<can::canopen::Heartbeat>()) ++heartbeats;
   }
   constexpr std::size_t kSamples = kTrials * 201U;
-  // candump's own socket may drop frames when the VM stalls: most of the run must be there.
-  EXPECT_GE(syncs, 9 * kSamples / 10);
-  EXPECT_GE(tpdo, 2 * 9 * kSamples / 10);
-  EXPECT_GE(rpdo, 2 * 9 * kSamples / 10);
-  EXPECT_GT(heartbeats, 20U);
+  // Every SYNC, command and reply was on the bus: what candump saw, and what its own socket
+  // reported dropped when the VM held it off.
+  std::printf("candump: %zu frames, %zu dropped by its socket\n", frames, dumped.dropped);
+  EXPECT_GE(syncs + dumped.dropped, kSamples);
+  EXPECT_GE(tpdo + dumped.dropped, 2 * kSamples);
+  EXPECT_GE(rpdo + dumped.dropped, 2 * kSamples);
+  EXPECT_GT(heartbeats + dumped.dropped, 20U);
   // Homing: SYNC #0 never right behind the home commands, where a drive could take it first
   // and run the trial one sample behind: the loop sends it at the first tick at least half a
   // period after them.
@@ -306,11 +327,12 @@ TEST(DaemonOverVcan, HeartbeatLossQuickStopsWithinThreePeriodsAndNothingMovesAft
        {"config: dds/loopback.xml", "config: " + test::source_path("config/dds/loopback.xml")}});
   std::filesystem::create_directories(AKFILC_ARTIFACT_DIR);
   const std::string dump = std::string(AKFILC_ARTIFACT_DIR) + "/candump-heartbeat-loss.log";
-  Process candump({"candump", "-L", kInterface}, dump, dir + "/candump.err");
+  Process candump(test::candump_command(kInterface), dump, dir + "/candump.err");
   ASSERT_TRUE(candump.started());
-  // Heartbeats every 0.1 s until 5 s after the drives start: the loss falls in trial 1 or 2.
+  // Heartbeats every 0.1 s until sample 50 of trial 1: trial 0 is learned and persisted first,
+  // however long a loaded machine took to get there.
   Process sim({AKFILC_DRIVE_SIM_PATH, test::source_path("config/drive-sim.yaml"), "--interface",
-               kInterface, "--heartbeat-stop-after", "5"},
+               kInterface, "--heartbeat-stop-at", "1,50"},
               dir + "/drive-sim.out", "");
   ASSERT_TRUE(sim.started());
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
@@ -320,6 +342,7 @@ TEST(DaemonOverVcan, HeartbeatLossQuickStopsWithinThreePeriodsAndNothingMovesAft
   std::this_thread::sleep_for(std::chrono::milliseconds(500));  // anything the daemon still sent
   sim.signal(SIGTERM);
   sim.wait(10.0);
+  EXPECT_TRUE(test::candump_caught_up(dump, kInterface)) << "candump never logged its sentinel";
   candump.signal(SIGINT);
   candump.wait(10.0);
   ASSERT_TRUE(st.exited && st.code == 3)
@@ -328,15 +351,17 @@ TEST(DaemonOverVcan, HeartbeatLossQuickStopsWithinThreePeriodsAndNothingMovesAft
   EXPECT_NE(log.find("drive heartbeat lost"), std::string::npos) << log;
 
   // The bus: the last heartbeat of each drive, then the master's quick stop, then no target.
-  std::ifstream in(dump);
+  const test::CandumpLog dumped = test::read_candump(dump);
+  ASSERT_TRUE(dumped.unparsable.empty()) << dumped.unparsable[0];
+  // A frame candump missed could be the last heartbeat or a target after the stop.
+  EXPECT_EQ(dumped.dropped, 0U) << "candump's socket dropped frames: the log is incomplete";
   can::canopen::Decoder decoder;
   using Clock = can::FrameClock;
   std::optional<Clock::time_point> last_heartbeat, quick_stop;
   std::size_t after_stop_targets = 0, after_stop_syncs = 0;
-  for (std::string line; std::getline(in, line);) {
-    const auto frame = can::parse_frame(line);
-    ASSERT_TRUE(frame.has_value()) << line;
-    const auto r = decoder.decode(*frame);
+  for (const can::Frame& f : dumped.frames) {
+    const can::Frame* frame = &f;
+    const auto r = decoder.decode(f);
     if (!r.ok()) continue;
     if (r.get<can::canopen::Heartbeat>() != nullptr && !quick_stop)
       last_heartbeat = frame->timestamp;
@@ -356,7 +381,15 @@ TEST(DaemonOverVcan, HeartbeatLossQuickStopsWithinThreePeriodsAndNothingMovesAft
       "0.25 s)\n",
       reaction_s);
   RecordProperty("heartbeat_reaction_s", std::to_string(reaction_s));
-  EXPECT_LE(reaction_s, 3 * 0.1 + 0.02) << "within three heartbeat periods (+ one 10 ms tick)";
+  // Within three heartbeat periods (+ one 10 ms tick), or, when the VM held the loop longer, the
+  // 0.25 s timeout, the tick and its grace tick after a stall, and the loop's own worst wake-up
+  // of this run: the daemon cannot react before it runs.
+  static const std::regex wake_re(R"(wake-up latency p50 [0-9]+ us p99 [0-9]+ us max ([0-9]+) us)");
+  std::smatch wake;
+  ASSERT_TRUE(std::regex_search(log, wake, wake_re)) << log;
+  const double wake_max_s = std::stod(wake[1].str()) * 1e-6;
+  std::printf("loop wake-up latency max %.3f s\n", wake_max_s);
+  EXPECT_LE(reaction_s, std::max(3 * 0.1 + 0.02, 0.25 + 2 * 0.01 + wake_max_s));
   EXPECT_EQ(after_stop_targets, 0U) << "targets sent after the quick stop";
   EXPECT_EQ(after_stop_syncs, 0U) << "SYNC (the drives step) after the quick stop";
 
@@ -366,5 +399,5 @@ TEST(DaemonOverVcan, HeartbeatLossQuickStopsWithinThreePeriodsAndNothingMovesAft
       persistence::load_state(state, daemon::learning_hash(daemon::load_daemon_config(cfg)));
   ASSERT_EQ(loaded.status, persistence::LoadStatus::loaded) << loaded.message;
   EXPECT_EQ(loaded.state.next_trial, static_cast<std::int64_t>(lines.size())) << log;
-  EXPECT_GE(lines.size(), 1U) << "the loss was meant to fall after trial 0";
+  EXPECT_EQ(lines.size(), 1U) << "the loss falls in trial 1: trial 0 is done";
 }

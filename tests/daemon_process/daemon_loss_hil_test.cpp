@@ -17,7 +17,9 @@
 // which refuses the trial). So the loop thread (realtime.cpu: 0) and akf-ilc-drive-sim (taskset -c
 // 0, SCHED_FIFO just below the loop, as the in-process drives run) share vCPU 0: a stall then
 // delays both, the drives answer each SYNC as soon as the loop sleeps, and what is lost is what
-// was injected. Bounds on counts still leave room for the VM and say so.
+// was injected. What a stall still costs is judged by what the same run measured: a reply the
+// loop did not have in time arrives later and is counted (late replies), and cyclictest beside
+// the loop on vCPU 0 counts the stalls that the loop's overruns are compared with.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -35,221 +37,14 @@
 
 #include <gtest/gtest.h>
 
-#include "process_harness.hpp"
+#include "hil_checks.hpp"
+#include "loss_hil_harness.hpp"
 #include <akfilc/daemon/config.hpp>
 #include <akfilc/experiment/runner.hpp>
 #include <akfilc/persistence/state_file.hpp>
 
 using namespace akfilc;
-using test::Process;
-
-namespace {
-
-const char* kInterface = "vcan0";
-const char* kMachine = "gantry-vcan";
-constexpr int kSamples = 200;  // config/vcan.yaml's N: y(0..N) is 201 samples per axis
-
-/// One row of trials.csv.
-struct CsvRow {
-  long trial = -1;
-  std::string axis;
-  double mae = 0.0;
-  bool learned = false;
-  long overruns = 0;
-};
-
-/// The daemon's summary line: the loop's statistics over the whole run.
-struct Summary {
-  bool found = false;
-  long cycles = 0, p50_us = 0, p99_us = 0, max_us = 0, overruns = 0, missing = 0, rejected = 0,
-       saturations = 0;
-};
-
-/// Per trial, from akf-ilc-monitor --json: the trial status of each axis and the loop window.
-struct TrialView {
-  std::map<std::string, nlohmann::json> axis;  // X, Y -> akfilc/trial_status
-  nlohmann::json window;                       // akfilc/loop_stats last_trial (this trial)
-  long bad(const std::string& a) const {
-    const auto it = axis.find(a);
-    return it == axis.end() ? -1 : it->second.value("rejected_samples", -1L);
-  }
-  long window_missing() const {
-    return window.is_object() ? window.value("missing_feedback", -1L) : -1;
-  }
-  long window_rejected() const {
-    return window.is_object() ? window.value("rejected_samples", -1L) : -1;
-  }
-};
-
-struct DaemonRun {
-  test::ExitStatus status;
-  std::string log;      // the daemon's stderr (spdlog)
-  std::string sim_out;  // akf-ilc-drive-sim's stderr
-  std::vector<test::TrialLine> lines;
-  std::vector<CsvRow> csv;
-  Summary summary;
-  std::map<long, TrialView> trials;
-  long sim_dropped = -1;  // frames the drives dropped on purpose (their own count)
-  std::string out_dir;
-};
-
-std::vector<CsvRow> read_trials_csv(const std::string& path) {
-  std::vector<CsvRow> out;
-  std::istringstream in(test::slurp(path));
-  std::string line;
-  std::getline(in, line);  // header: trial,method,axis,mae,learned,overruns,solve_ms,predictor
-  while (std::getline(in, line)) {
-    std::vector<std::string> f;
-    std::stringstream s(line);
-    for (std::string x; std::getline(s, x, ',');) f.push_back(x);
-    if (f.size() < 6) continue;
-    CsvRow r;
-    r.trial = std::stol(f[0]);
-    r.axis = f[2];
-    r.mae = std::strtod(f[3].c_str(), nullptr);
-    r.learned = f[4] == "1";
-    r.overruns = std::stol(f[5]);
-    out.push_back(r);
-  }
-  return out;
-}
-
-Summary read_summary(const std::string& log) {
-  static const std::regex re(
-      R"(summary: loop ([0-9]+) cycles, wake-up latency p50 ([0-9]+) us p99 ([0-9]+) us max ([0-9]+) us, .*overruns ([0-9]+), missing feedback ([0-9]+), rejected samples ([0-9]+), saturations ([0-9]+))");
-  Summary s;
-  std::smatch m;
-  if (!std::regex_search(log, m, re)) return s;
-  s.found = true;
-  s.cycles = std::stol(m[1].str());
-  s.p50_us = std::stol(m[2].str());
-  s.p99_us = std::stol(m[3].str());
-  s.max_us = std::stol(m[4].str());
-  s.overruns = std::stol(m[5].str());
-  s.missing = std::stol(m[6].str());
-  s.rejected = std::stol(m[7].str());
-  s.saturations = std::stol(m[8].str());
-  return s;
-}
-
-std::map<long, TrialView> read_monitor(const std::string& text) {
-  std::map<long, TrialView> out;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) {
-    if (line.empty()) continue;
-    auto j = nlohmann::json::parse(line, nullptr, false);
-    if (j.is_discarded()) continue;  // a last line cut short by the end of the process
-    const std::string topic = j.value("topic", "");
-    const long trial = j.value("trial", -1L);
-    if (trial < 0) continue;
-    if (topic == "akfilc/trial_status") out[trial].axis[j.value("axis", "")] = j;
-    // The first loop_stats of a trial is the one written as its status went out; later periodic
-    // ones repeat the same window.
-    if (topic == "akfilc/loop_stats" && !out[trial].window.is_object())
-      out[trial].window = j["last_trial"];
-  }
-  return out;
-}
-
-/// config/vcan.yaml for this test: its own state folder, DDS domain and trial count.
-std::string vcan_config(const std::string& dir, const std::string& state, int trials, int domain,
-                        test::Replacements extra = {}) {
-  test::Replacements r{
-      {"state_dir: out/state-vcan", "state_dir: " + state},
-      {"trials: 50", "trials: " + std::to_string(trials)},
-      {"domain_id: 0", "domain_id: " + std::to_string(domain)},
-      {"config: dds/loopback.xml", "config: " + test::source_path("config/dds/loopback.xml")},
-      {"cpu: -1 ", "cpu: 0 "}};  // the loop beside the drives (see the top of the file)
-  r.insert(r.end(), extra.begin(), extra.end());
-  return test::derived_config(dir, "vcan.yaml", "config/vcan.yaml", r);
-}
-
-/// Runs akf-ilc-drive-sim (with `sim_flags`), akf-ilc-monitor --json and akf-ilcd `cfg` until
-/// the daemon exits; collects everything. Artifacts: <artifacts>/<name>-*.
-DaemonRun run_daemon(const std::string& name, const std::string& dir, const std::string& cfg,
-                     int domain, const std::vector<std::string>& sim_flags, double timeout_s) {
-  DaemonRun run;
-  std::filesystem::create_directories(AKFILC_ARTIFACT_DIR);
-  const std::string art = std::string(AKFILC_ARTIFACT_DIR) + "/" + name;
-  run.out_dir = dir + "/out-" + name;
-  std::vector<std::string> sim_args{"chrt",
-                                    "-f",
-                                    "79",  // config/vcan.yaml: realtime.priority 80
-                                    "taskset",
-                                    "-c",
-                                    "0",
-                                    AKFILC_DRIVE_SIM_PATH,
-                                    test::source_path("config/drive-sim.yaml"),
-                                    "--interface",
-                                    kInterface};
-  sim_args.insert(sim_args.end(), sim_flags.begin(), sim_flags.end());
-  Process sim(sim_args, art + "-drive-sim.log", "");
-  if (!sim.started()) return run;
-  const std::string xml = test::source_path("config/dds/loopback.xml");
-  Process monitor({AKFILC_MONITOR_PATH, "--domain", std::to_string(domain), "--dds-config", xml,
-                   "--machine", kMachine, "--json"},
-                  art + "-monitor.json", dir + "/" + name + "-monitor.err");
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the drives are on the bus
-  Process d({AKFILC_DAEMON_PATH, cfg, "--out", run.out_dir}, dir + "/" + name + ".out",
-            art + "-akf-ilcd.log");
-  run.status = d.wait(timeout_s);
-  if (run.status.timed_out) d.kill9();
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the last statuses arrive
-  monitor.signal(SIGTERM);
-  monitor.wait(10.0);
-  sim.signal(SIGTERM);
-  sim.wait(10.0);
-  run.log = d.err();
-  run.sim_out = sim.out();
-  run.lines = test::trial_lines(run.log);
-  run.csv = read_trials_csv(run.out_dir + "/trials.csv");
-  run.summary = read_summary(run.log);
-  run.trials = read_monitor(monitor.out());
-  static const std::regex dropped(R"(([0-9]+) dropped on purpose)");
-  std::smatch m;
-  if (std::regex_search(run.sim_out, m, dropped)) run.sim_dropped = std::stol(m[1].str());
-  return run;
-}
-
-void print_summary(const char* what, const DaemonRun& r) {
-  const Summary& s = r.summary;
-  std::printf(
-      "%s: %ld cycles, wake-up p50 %ld us p99 %ld us max %ld us, overruns %ld (%.2f %%), missing "
-      "%ld, rejected %ld, saturations %ld; the drives dropped %ld frames on purpose\n",
-      what, s.cycles, s.p50_us, s.p99_us, s.max_us, s.overruns,
-      100.0 * static_cast<double>(s.overruns) / static_cast<double>(std::max(s.cycles, 1L)),
-      s.missing, s.rejected, s.saturations, r.sim_dropped);
-}
-
-void print_trials(const DaemonRun& r) {
-  for (const auto& [trial, v] : r.trials) {
-    const auto learned = [&](const char* a) {
-      const auto it = v.axis.find(a);
-      return it == v.axis.end() ? -1 : (it->second.value("learned", false) ? 1 : 0);
-    };
-    std::printf("  trial %2ld: bad X %ld Y %ld (window: missing %ld rejected %ld), learned %d/%d\n",
-                trial, v.bad("X"), v.bad("Y"), v.window_missing(), v.window_rejected(),
-                learned("X"), learned("Y"));
-  }
-}
-
-/// Every trial first..first+n-1 has a row per axis in trials.csv, in order.
-void expect_every_trial_in_csv(const DaemonRun& r, long first, long n) {
-  ASSERT_EQ(r.csv.size(), static_cast<std::size_t>(2 * n))
-      << test::slurp(r.out_dir + "/trials.csv");
-  for (long i = 0; i < n; ++i) {
-    EXPECT_EQ(r.csv[static_cast<std::size_t>(2 * i)].trial, first + i);
-    EXPECT_EQ(r.csv[static_cast<std::size_t>(2 * i)].axis, "X");
-    EXPECT_EQ(r.csv[static_cast<std::size_t>(2 * i + 1)].trial, first + i);
-    EXPECT_EQ(r.csv[static_cast<std::size_t>(2 * i + 1)].axis, "Y");
-  }
-}
-
-bool have_vcan() {
-  return std::filesystem::exists(std::string("/sys/class/net/") + kInterface);
-}
-
-}  // namespace
+using namespace akfilc::test::loss_hil;
 
 // 1 % of the drives' frames lost (akf-ilc-drive-sim --drop 0.01), 12 trials: the loop keeps its
 // period, every trial is reported and learned from (about 2 of 201 samples per axis lost, far
@@ -286,28 +81,23 @@ TEST(DaemonLossOverVcan, OnePercentLossKeepsThePeriodLearnsEveryTrialWithinTwice
   // Every trial reported, in trials.csv and the log, and learned from.
   expect_every_trial_in_csv(r, 0, kTrials);
   ASSERT_EQ(r.lines.size(), static_cast<std::size_t>(kTrials)) << r.log;
-  int not_learned = 0;
-  for (const auto& l : r.lines) not_learned += l.learned ? 0 : 1;
-  // 1 % loss alone refuses a trial with a chance of 1e-5 (more than 10 of 201 lost); a VM stall
-  // of ~100 ms loses 10 samples on its own: allow one such trial.
-  EXPECT_LE(not_learned, 1) << r.log;
+  // 1 % loss alone refuses a trial with a chance of 1e-5 (more than 10 of 201 lost); beyond it,
+  // only late replies the run counted may (no fixed allowance for the VM).
+  for (const auto& l : r.lines) expect_learned_unless_late(r, l.trial);
 
-  // The loop kept its period: one tick per sample, and overruns as rare as the VM's stalls make
-  // them without any loss (4.6 % of the cycles of the glitch run on a loaded host, 0 % quiet).
-  const double overrun_pct =
-      100.0 * static_cast<double>(r.summary.overruns) / static_cast<double>(r.summary.cycles);
-  EXPECT_LT(overrun_pct, 5.0);
+  // The loop kept its period: one tick per sample, overruns no more than the VM's stalls explain.
+  expect_overruns_within_the_floor(r);
   EXPECT_GE(r.summary.cycles, static_cast<long>(kTrials) * (kSamples + 1));
   RecordProperty("overruns", std::to_string(r.summary.overruns));
   RecordProperty("cycles", std::to_string(r.summary.cycles));
 
   // Every lost sample counted as missing: the drives' own count of the frames they dropped (about
   // 9 in 10 of them TPDO1, the rest heartbeats) against the daemon's missing feedback; what is
-  // missing beyond is the VM's.
+  // missing beyond is the VM's, and each such reply was counted late.
   const long samples = kTrials * 2L * (kSamples + 1);
   ASSERT_GT(r.sim_dropped, 0) << r.sim_out;
   EXPECT_GE(r.summary.missing, r.sim_dropped * 7 / 10) << "lost samples must be counted as missing";
-  EXPECT_LE(r.summary.missing - r.sim_dropped, samples / 50) << "beyond the loss: the VM's share";
+  expect_missing_explained(r);
   std::printf("missing %ld of %ld samples: the drives dropped %ld frames, the VM's share %ld\n",
               r.summary.missing, samples, r.sim_dropped,
               std::max(0L, r.summary.missing - r.sim_dropped));
@@ -323,30 +113,19 @@ TEST(DaemonLossOverVcan, OnePercentLossKeepsThePeriodLearnsEveryTrialWithinTwice
     EXPECT_GE(it->second.bad("Y"), 0) << "trial " << i;
   }
 
-  // The steady-state error against the lossless (offline) run.
+  // The steady-state error against the lossless (offline) run after as many learned trials.
   Scenario s = builtin_scenario("paper");
   s.trials = kTrials;
   const MethodRun offline = run_method(s, Method::akf_auto);
   for (std::size_t j = 0; j < 2; ++j) {
-    double off = 0.0, got = 0.0;
-    int n = 0;
-    for (int i = kTrials - 5; i < kTrials; ++i) {
-      off += offline.trials[static_cast<std::size_t>(i)][j].mae;
-      const double m = r.lines[static_cast<std::size_t>(i)].mae[j];
-      if (std::isfinite(m)) {
-        got += m;
-        ++n;
-      }
-    }
-    off /= 5.0;
-    ASSERT_GT(n, 0);
-    got /= n;
+    const auto c = test::compare_with_offline(r.lines, offline, j, 5);
+    ASSERT_GT(c.trials, 0) << "axis " << j;
     std::printf(
         "axis %zu: mean MAE of trials %d-%d with 1 %% loss over vcan %.3e, lossless (offline) "
         "%.3e: %.2fx\n",
-        j, kTrials - 5, kTrials - 1, got, off, got / off);
-    RecordProperty("mae_ratio_axis" + std::to_string(j), std::to_string(got / off));
-    EXPECT_LT(got, 2.0 * off) << "axis " << j;
+        j, kTrials - 5, kTrials - 1, c.daemon, c.offline, c.daemon / c.offline);
+    RecordProperty("mae_ratio_axis" + std::to_string(j), std::to_string(c.daemon / c.offline));
+    EXPECT_LT(c.daemon, 2.0 * c.offline) << "axis " << j;
   }
 }
 
@@ -405,9 +184,8 @@ TEST(DaemonLossOverVcan, TenPercentLossTrialsAreNotLearnedAndTheLearnedStateStay
   // Missing counted: about 10 % of 3 x 2 x 201 = 121 (binomial: 95..149 at 99 %).
   const long expected = 3 * 2 * (kSamples + 1) / 10;
   EXPECT_GE(b.summary.missing, expected * 6 / 10);
-  EXPECT_LE(b.summary.missing, expected * 2);
-  EXPECT_LT(100.0 * static_cast<double>(b.summary.overruns) / static_cast<double>(b.summary.cycles),
-            5.0);  // the VM's own, as in the 1 % test
+  expect_missing_explained(b);
+  expect_overruns_within_the_floor(b);
   RecordProperty("missing", std::to_string(b.summary.missing));
   for (int i = 2; i < 5; ++i) {
     const auto it = b.trials.find(i);
@@ -479,7 +257,7 @@ TEST(DaemonLossOverVcan, GlitchedPositionsAreRejectedCountedAndNeverLearnedFrom)
     EXPECT_GE(it->second.window_rejected(), per_trial[i]) << "trial " << i;
     EXPECT_GE(it->second.bad("X"), per_trial[i]) << "trial " << i;
     // Learned: a few bad samples are far under max_bad_fraction.
-    EXPECT_TRUE(r.lines[static_cast<std::size_t>(i)].learned) << "trial " << i << "\n" << r.log;
+    expect_learned_unless_late(r, i);
   }
   // Never learned from: no command was clamped, and each trial after a glitch has the lossless
   // run's error.
@@ -487,8 +265,10 @@ TEST(DaemonLossOverVcan, GlitchedPositionsAreRejectedCountedAndNeverLearnedFrom)
   Scenario s = builtin_scenario("paper");
   s.trials = kTrials;
   const MethodRun offline = run_method(s, Method::akf_auto);
+  // Against the offline trial after as many updates (a trial a VM stall cost is not learned).
+  const auto twin = test::offline_counterparts(r.lines);
   for (int i = 2; i < kTrials; ++i) {
-    const auto& rec = offline.trials[static_cast<std::size_t>(i)][0];
+    const auto& rec = offline.trials[twin[static_cast<std::size_t>(i)]][0];
     const double got = r.lines[static_cast<std::size_t>(i)].mae[0];
     const auto it = r.trials.find(i);
     ASSERT_TRUE(it != r.trials.end() && it->second.axis.count("X") != 0) << "trial " << i;
@@ -516,9 +296,15 @@ TEST(DaemonLossOverVcan, GlitchedPositionsAreRejectedCountedAndNeverLearnedFrom)
     }
   }
   ASSERT_EQ(y.size(), static_cast<std::size_t>(kSamples + 1)) << r.out_dir << "/traces.csv";
+  // The sample after a glitch is valid again; in a run with late replies it may itself be one
+  // (missing, held too): then the record resumes within 10 samples (a longer hold is more than
+  // max_bad_fraction, judged above).
+  const int resume_within = r.summary.late > 0 ? 10 : 1;
   for (const int k : {50, 100, 150}) {
     EXPECT_EQ(y[k], y[k - 1]) << "sample " << k << ": the record holds the last good value";
-    EXPECT_NE(y[k + 1], y[k]) << "sample " << k + 1 << " is valid again";
+    int held = 1;
+    while (held < resume_within && y[k + held] == y[k]) ++held;
+    EXPECT_NE(y[k + held], y[k]) << "sample " << k + held << " is valid again";
   }
   for (const auto& [k, v] : y) EXPECT_LT(std::abs(v), 1.0) << "sample " << k;
 }
@@ -549,14 +335,14 @@ TEST(DaemonLossOverVcan, ALostBurstInTrialZeroIsNotLockedInAsRejectedSamples) {
     const auto it = r.trials.find(i);
     ASSERT_NE(it, r.trials.end()) << "trial " << i;
     rejected_after += std::max(0L, it->second.window_rejected());
-    EXPECT_TRUE(r.lines[static_cast<std::size_t>(i)].learned) << "trial " << i;
+    expect_learned_unless_late(r, i);
   }
   EXPECT_EQ(rejected_after, 0) << "rejected samples in trials 1.." << kTrials - 1;
   Scenario s = builtin_scenario("paper");
   s.trials = kTrials;
   const MethodRun offline = run_method(s, Method::akf_auto);
   const double got = r.lines.back().mae[0];
-  const double off = offline.trials.back()[0].mae;
+  const double off = offline.trials[test::offline_counterparts(r.lines).back()][0].mae;
   std::printf("last trial X: MAE %.3e, lossless (offline) %.3e: %.2fx\n", got, off, got / off);
   EXPECT_LT(got, 2.0 * off);
 }

@@ -105,17 +105,20 @@ TEST(DaemonProcess, SigtermMidTrialExitsZeroPersistsAndTheRestartResumes) {
 }
 
 TEST(DaemonProcess, ASecondSignalExitsAtOnceAndTheStateStaysLoadable) {
-  // 100 Hz here: the second signal must reach the main thread before the loop's next tick has
-  // completed the stop (after that the daemon is shutting down anyway). SIGINT then SIGTERM,
-  // back to back: two different signals, so they cannot merge into one pending signal as two
-  // SIGINTs sent within microseconds can.
+  // 10 Hz here: the second signal must reach the main thread before the loop's next tick has
+  // completed the stop (after that the daemon is shutting down anyway), and a main thread that a
+  // loaded machine holds back has up to 100 ms for it. SIGINT then SIGTERM, back to back: two
+  // different signals, so they cannot merge into one pending signal as two SIGINTs sent within
+  // microseconds can.
   const std::string dir = test::fresh_dir("second_signal");
   const std::string state = dir + "/state";
+  // The shipped 5 s bring-up timeout: commissioning runs many SDO exchanges per tick, so a
+  // 10 Hz loop commissions in well under it.
   const std::string cfg =
-      test::fast_default_config(dir, state, 0, {{"period: 0.002 ", "period: 0.01 "}});
+      test::fast_default_config(dir, state, 0, {{"period: 0.002 ", "period: 0.1 "}});
   const std::uint64_t hash = hash_of(cfg);
   Process d({kDaemon, cfg}, dir + "/run.out", dir + "/run.err");
-  ASSERT_TRUE(test::wait_until([&] { return has_trial(d.err(), 0); }, 60.0)) << d.err();
+  ASSERT_TRUE(test::wait_until([&] { return has_trial(d.err(), 0); }, 120.0)) << d.err();
   std::this_thread::sleep_for(std::chrono::milliseconds(150));  // into trial 1
   d.signal(SIGINT);
   d.signal(SIGTERM);
@@ -217,14 +220,22 @@ TEST(DaemonProcess, KillNineFiftyTimesAlwaysLeavesALoadableStateThatOnlyMovesFor
 
 TEST(DaemonProcess, CheckConfigAcceptsTheShippedFilesAndNamesTheKeyOfABrokenOne) {
   const std::string dir = test::fresh_dir("check");
-  for (const char* shipped :
-       {"config/default.yaml", "config/vcan.yaml", "config/hardware-example.yaml"}) {
+  for (const char* shipped : {"config/default.yaml", "config/vcan.yaml"}) {
     Process d({kDaemon, "--check-config", test::source_path(shipped)}, dir + "/check.out",
               dir + "/check.err");
     const auto st = d.wait(20.0);
     EXPECT_TRUE(st.exited && st.code == 0) << shipped << ": " << test::describe(st) << "\n"
                                            << d.out() << d.err();
     EXPECT_NE(d.out().find(": OK ("), std::string::npos) << shipped << ": " << d.out();
+  }
+  // The hardware example is refused until measured: exit 2, every placeholder listed.
+  {
+    const std::string example = test::source_path("config/hardware-example.yaml");
+    Process d({kDaemon, "--check-config", example}, dir + "/check.out", dir + "/check.err");
+    const auto st = d.wait(20.0);
+    EXPECT_TRUE(st.exited && st.code == 2) << test::describe(st) << "\n" << d.err();
+    EXPECT_NE(d.err().find("16 values in all are still to be measured"), std::string::npos)
+        << d.out() << d.err();
   }
   struct Broken {
     std::string from, to, key;
@@ -408,4 +419,36 @@ TEST(DaemonProcess, DamagedStateFilesAreRefusedKeptAndOnlyResetLearningStartsAfr
       EXPECT_EQ(test::slurp(aside[0]), bad) << "the damaged file is kept aside as it was";
     }
   }
+}
+
+// What a person reads at the end of a run: the summary in the log's format only (stdout empty),
+// a word on a wake-up later than a whole period where the worst case is printed (the daemon is
+// stopped for 150 ms mid-run: one wake-up at least that late at a 2 ms period), traces.csv with
+// the first and the final trial; the machine-readable LOOPSTATS line only with --loopstats.
+TEST(DaemonProcess, TheSummaryIsForAPersonAndLoopstatsOnlyOnRequest) {
+  const std::string dir = test::fresh_dir("summary");
+  const std::string cfg = test::fast_default_config(dir, dir + "/state", 3);
+  {
+    Process d({kDaemon, cfg, "--out", dir + "/out"}, dir + "/run1.out", dir + "/run1.err");
+    ASSERT_TRUE(test::wait_until([&] { return has_trial(d.err(), 0); }, 60.0)) << d.err();
+    d.signal(SIGSTOP);
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    d.signal(SIGCONT);
+    const auto st = d.wait(60.0);
+    const std::string log = d.err();
+    ASSERT_TRUE(st.exited && st.code == 0) << test::describe(st) << "\n" << log;
+    EXPECT_EQ(d.out(), "") << "stdout is for --loopstats only";
+    EXPECT_NE(log.find("came later than a whole period (2 ms)"), std::string::npos) << log;
+    const std::string traces = test::slurp(dir + "/out/traces.csv");
+    EXPECT_EQ(traces.rfind("method,axis,k,r,y,y_true,y_filtered,u,trial\n", 0), 0U) << traces;
+    EXPECT_NE(traces.find(",0\n"), std::string::npos) << "no row of the first trial";
+    EXPECT_NE(traces.find(",2\n"), std::string::npos) << "no row of the final trial";
+    EXPECT_EQ(traces.find(",1\n"), std::string::npos) << "a row of a middle trial";
+  }
+  Process d({kDaemon, cfg, "--trials", "4", "--loopstats"}, dir + "/run2.out", dir + "/run2.err");
+  const auto st = d.wait(60.0);
+  ASSERT_TRUE(st.exited && st.code == 0) << test::describe(st) << "\n" << d.err();
+  const std::string out = d.out();
+  EXPECT_EQ(out.rfind("LOOPSTATS cycles=", 0), 0U) << out;
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
 }

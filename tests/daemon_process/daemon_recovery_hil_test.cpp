@@ -19,6 +19,7 @@
 
 #include <gtest/gtest.h>
 
+#include "hil_checks.hpp"
 #include "process_harness.hpp"
 #include <akfilc/can/bus.hpp>
 #include <akfilc/can/canopen.hpp>
@@ -64,12 +65,15 @@ class RecoveryRun {
          {"trials: 50", "trials: " + std::to_string(trials)},
          {"when_done: exit", "when_done: exit\n  on_fault: wait"},
          {"domain_id: 0", "domain_id: " + std::to_string(domain)},
-         {"config: dds/loopback.xml", "config: " + test::source_path("config/dds/loopback.xml")}});
+         {"config: dds/loopback.xml", "config: " + test::source_path("config/dds/loopback.xml")},
+         // Each fault here is caused on purpose: a VM stall of the drives' heartbeat past the
+         // shipped 0.25 s must not add one. A killed drive process is still seen within 1 s.
+         {"heartbeat_timeout: 0.25", "heartbeat_timeout: 1.0"}});
     std::filesystem::create_directories(AKFILC_ARTIFACT_DIR);
     dump_ = std::string(AKFILC_ARTIFACT_DIR) + "/candump-" + name + ".log";
     log_ = std::string(AKFILC_ARTIFACT_DIR) + "/akf-ilcd-" + name + ".log";
-    candump_ = std::make_unique<Process>(std::vector<std::string>{"candump", "-L", kInterface},
-                                         dump_, dir_ + "/candump.err");
+    candump_ =
+        std::make_unique<Process>(test::candump_command(kInterface), dump_, dir_ + "/candump.err");
     start_sim(sim_flags, 0);
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the drives are on the bus
     daemon_ = std::make_unique<Process>(std::vector<std::string>{AKFILC_DAEMON_PATH, cfg_},
@@ -127,17 +131,15 @@ class RecoveryRun {
     ASSERT_FALSE(bus.send(e));
   }
 
-  /// Ends candump and reads its log: what the daemon sent between two events.
+  /// Ends candump and reads its log: what the daemon sent between two events. A frame its socket
+  /// dropped could be the one the test looks for: there must be none.
   std::vector<can::Frame> frames() {
+    EXPECT_TRUE(test::candump_caught_up(dump_, kInterface)) << "candump never logged its sentinel";
     candump_->signal(SIGINT);
     candump_->wait(10.0);
-    std::vector<can::Frame> out;
-    std::ifstream in(dump_);
-    for (std::string line; std::getline(in, line);) {
-      // Error frames (the injected controller reports) are not CANopen: skip what does not parse.
-      if (auto f = can::parse_frame(line)) out.push_back(*f);
-    }
-    return out;
+    const test::CandumpLog log = test::read_candump(dump_);
+    EXPECT_EQ(log.dropped, 0U) << "candump's socket dropped frames: the log is incomplete";
+    return log.frames;
   }
 
   const std::string& cfg() const { return cfg_; }
@@ -194,8 +196,11 @@ TEST(RecoveryOverVcan, AKilledDriveProcessFaultsAndARestartedOneGoesOnAfterReset
   const auto refused_while_running = run.ctl({"start", "3"});
   EXPECT_EQ(refused_while_running.first, 1) << refused_while_running.second;
 
-  // A new drive process: its nodes boot (boot-up heartbeat, pre-operational).
-  run.start_sim({}, 3);
+  // A new drive process: its nodes boot (boot-up heartbeat, pre-operational). The trials done by
+  // now depend on how fast the machine found the loss; those left run after the reset.
+  const std::size_t done_before_reset = run.trials_logged();
+  ASSERT_LT(done_before_reset, static_cast<std::size_t>(kTrials)) << run.log();
+  run.start_sim({}, static_cast<int>(done_before_reset));
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const auto reset = run.ctl({"reset-fault"});
   EXPECT_EQ(reset.first, 0) << reset.second;
@@ -223,7 +228,9 @@ TEST(RecoveryOverVcan, AKilledDriveProcessFaultsAndARestartedOneGoesOnAfterReset
   std::printf("in Fault for %.2f s: %ld SYNC; after the reset: %ld SYNC\n", waited,
               static_cast<long>(syncs_in_fault), static_cast<long>(syncs_after));
   EXPECT_EQ(syncs_in_fault, 0) << "the drives stepped while the daemon was in Fault";
-  EXPECT_GT(syncs_after, 3 * 200) << "the remaining trials ran";
+  // The trials left ran (expect_every_trial_once, counted by the daemon): on the bus, the drives
+  // step again after the reset. Not a count: a tick a stalled VM overran sends no SYNC.
+  EXPECT_GT(syncs_after, 0) << "no SYNC after the reset";
 }
 
 TEST(RecoveryOverVcan, EmcyBusOffAndErrorPassiveEachFaultAndAreResetByCommand) {

@@ -84,6 +84,9 @@ inline std::string derived_config(const std::string& dir, const std::string& nam
   std::string text = slurp(source_path(shipped));
   if (text.empty()) throw std::runtime_error("cannot read " + shipped);
   for (const auto& [from, to] : changes) text = replace_unique(std::move(text), from, to);
+  // The shipped EDS files are named relative to the shipped configuration (where it names one).
+  if (text.find("eds: eds/") != std::string::npos)
+    text = replace_all(std::move(text), "eds: eds/", "eds: " + source_path("config/eds") + "/");
   const std::string path = (fs::path(dir) / name).string();
   write_text(path, text);
   return path;

@@ -1,4 +1,4 @@
-// akf-ilc-ctl on the same test PKI (label dds): the README's operator command line,
+// akf-ilc-ctl on the same test PKI (label dds): the operator command line of docs/operations.md,
 //   akf-ilc-ctl --dds-config OUT_DIR/operator.xml --domain N --machine ID stop
 // stops the secure daemon (exit 0 both), while the same command with the observer's or the
 // unsecured configuration fails and leaves the daemon running.

@@ -88,24 +88,83 @@ TEST(DriveProtocol, BringUpReachesOperationEnabledAndQuickStopDisables) {
 
 TEST(DriveProtocol, StoppedHeartbeatIsDetectedWithinThreePeriods) {
   DriveSimFile file = default_file();
-  file.config.faults.heartbeat_stop_after = 0.3;
+  file.config.faults.heartbeat_stop_after = 2.0;  // after the bring-up, commissioning included
   can::InMemoryBus bus(1024);
   auto ep = bus.connect();
   SimThread drives(bus, file.config);
   const double period = file.config.heartbeat_period;
-  CanMaster master(*ep, test::master_config(file.config, 2.5 * period));
+  const double timeout = 2.5 * period;
+  CanMaster master(*ep, test::master_config(file.config, timeout));
   ASSERT_TRUE(master.bring_up(0.01, 5.0));
+  // This thread checks every 5 ms when it gets the CPU: a check can only find the loss at the
+  // time it runs, so the bound is the timeout plus the gap since the check before, as measured.
   const double t0 = monotonic_seconds();
-  while (!master.faulted() && monotonic_seconds() - t0 < 3.0) {
-    master.poll(monotonic_seconds());
-    master.check_heartbeats(monotonic_seconds());
+  double checked = t0, previous = t0;
+  master.poll(checked);
+  master.check_heartbeats(checked);
+  while (!master.faulted() && checked - t0 < 3.0) {
     test::sleep_until(monotonic_seconds() + 0.005);
+    previous = checked;
+    checked = monotonic_seconds();
+    master.poll(checked);
+    master.check_heartbeats(checked);
   }
-  const double detected = monotonic_seconds();
   ASSERT_EQ(master.fault().fault, MasterFault::heartbeat_lost);
   const double last = master.last_heartbeat(static_cast<std::size_t>(master.fault().axis));
-  EXPECT_LE(detected - last, 3 * period)
-      << "detected " << detected - last << " s after the last heartbeat";
+  const double gap = checked - previous;
+  std::printf("detected %.3f s after the last heartbeat (timeout %.3f s, check gap %.3f s)\n",
+              checked - last, timeout, gap);
+  EXPECT_GT(checked - last, timeout) << "faulted before the timeout";
+  EXPECT_LE(checked - last, timeout + gap) << "not found at the first check after the timeout";
+}
+
+// heartbeat_stop {trial, sample}: the heartbeat stops at a point in the run, however long the
+// master took to get there (a test of the reaction must not depend on how fast the machine is).
+TEST(DriveProtocol, HeartbeatStopsAtATrialsSampleAndTheDrivesGoOnAnswering) {
+  DriveSimFile file = default_file();
+  file.config.faults.heartbeat_stop_trial = 1;
+  file.config.faults.heartbeat_stop_sample = 5;
+  can::InMemoryBus bus(1024);
+  auto ep = bus.connect();
+  SimThread drives(bus, file.config);
+  CanMaster master(*ep, test::master_config(file.config, 1e6));  // never faults here
+  ASSERT_TRUE(master.bring_up(0.01, 5.0)) << to_string(master.fault().fault);
+  std::vector<test::TrialCounts> trials;
+  ASSERT_TRUE(test::run_trials(master, 1, 20, 0.001, 5.0, trials));
+  // Trial 0 is over: the heartbeat goes on.
+  const double after_trial0 = monotonic_seconds();
+  const auto heartbeat_since = [&](double t) {
+    return master.last_heartbeat(0) > t && master.last_heartbeat(1) > t;
+  };
+  for (double t0 = monotonic_seconds(); !heartbeat_since(after_trial0);) {
+    ASSERT_LT(monotonic_seconds() - t0, 30.0) << "no heartbeat after trial 0";
+    master.poll(monotonic_seconds());
+    test::sleep_until(monotonic_seconds() + 0.005);
+  }
+  // Trial 1 up to sample 6: from sample 5 on, no heartbeat, while every SYNC is answered.
+  master.home(monotonic_seconds());
+  master.send_sync();
+  for (int k = 0; k <= 6; ++k) {
+    ASSERT_TRUE(test::wait_fresh(master, 5.0)) << "sample " << k;
+    master.take_feedback();
+    double u[kMaxAxes] = {};
+    master.send_commands(u);
+    master.send_sync();
+  }
+  ASSERT_TRUE(test::wait_fresh(master, 5.0));
+  // One heartbeat may have been on its way: let it arrive, then none for five periods.
+  const double period = file.config.heartbeat_period;
+  const auto poll_for = [&](double seconds) {
+    for (const double end = monotonic_seconds() + seconds; monotonic_seconds() < end;) {
+      master.poll(monotonic_seconds());
+      test::sleep_until(monotonic_seconds() + 0.005);
+    }
+  };
+  poll_for(2 * period);
+  const double last[2] = {master.last_heartbeat(0), master.last_heartbeat(1)};
+  poll_for(5 * period);
+  EXPECT_EQ(master.last_heartbeat(0), last[0]) << "a heartbeat after trial 1, sample 5";
+  EXPECT_EQ(master.last_heartbeat(1), last[1]) << "a heartbeat after trial 1, sample 5";
 }
 
 // After a stall of the loop itself, what arrived meanwhile may not be delivered yet: a timeout
@@ -214,7 +273,7 @@ TEST(DriveProtocol, SyncCarriesTheCounterAndOnlyItsEchoIsFresh) {
   auto master_ep = bus.connect();
   auto wire = bus.connect();
   MasterConfig cfg;
-  cfg.axes.push_back(MasterAxisConfig{"X", 1, 1e-6, 1e-5});
+  cfg.axes.push_back(MasterAxisConfig{"X", 1, 1e-6, 1e-5, {}, {}});
   CanMaster master(*master_ep, cfg);
   for (int k = 1; k <= 245; ++k) {  // 1..240, then round again
     master.send_sync();

@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../support/candump_log.hpp"
 #include "trial_harness.hpp"
 #include <akfilc/can/socketcan_bus.hpp>
 
@@ -68,6 +69,7 @@ std::unique_ptr<can::SocketCanBus> master_bus(const DriveSimConfig& cfg) {
   for (const auto& a : cfg.axes) {
     o.filters.push_back(can::Filter::exact(0x180 + a.node));
     o.filters.push_back(can::Filter::exact(0x700 + a.node));
+    o.filters.push_back(can::Filter::exact(0x580 + a.node));  // SDO responses (commissioning)
     o.filters.push_back(can::Filter::exact(0x080 + a.node));
   }
   return std::make_unique<can::SocketCanBus>(o);
@@ -87,7 +89,7 @@ TEST(DriveOverVcan, TenTrialsAt100HzEqualTheOfflinePlantBitForBit) {
   const DriveSimFile file = default_file();
   std::filesystem::create_directories(AKFILC_ARTIFACT_DIR);
   const std::string log = std::string(AKFILC_ARTIFACT_DIR) + "/candump-drive-trials.log";
-  Child candump({"candump", "-L", kInterface}, log);
+  Child candump(test::candump_command(kInterface), log);
   ASSERT_TRUE(candump.running());
   auto bus = master_bus(file.config);
   Child sim(drive_sim({}));
@@ -108,32 +110,34 @@ TEST(DriveOverVcan, TenTrialsAt100HzEqualTheOfflinePlantBitForBit) {
   master.quick_stop();
   master.disable();
   EXPECT_EQ(sim.stop(), 0) << "the drive simulator exits 0 on SIGTERM";
+  EXPECT_TRUE(test::candump_caught_up(log, kInterface)) << "candump never logged its sentinel";
   candump.stop(SIGINT);
 
   // The candump log is kept as an artifact; every frame in it decodes with the documented mapping.
-  std::ifstream in(log);
+  const test::CandumpLog dumped = test::read_candump(log);
+  ASSERT_TRUE(dumped.unparsable.empty()) << "unparsable candump line: " << dumped.unparsable[0];
   can::canopen::Decoder decoder;
-  std::size_t syncs = 0, tpdo_x = 0, tpdo_y = 0, rpdo = 0, heartbeats = 0, lines = 0;
-  for (std::string line; std::getline(in, line);) {
-    ++lines;
-    const auto frame = can::parse_frame(line);
-    ASSERT_TRUE(frame.has_value()) << "unparsable candump line: " << line;
-    const auto r = decoder.decode(*frame);
-    ASSERT_TRUE(r.ok()) << line << ": " << to_string(r.reason());
+  std::size_t syncs = 0, tpdo_x = 0, tpdo_y = 0, rpdo = 0, heartbeats = 0;
+  const std::size_t lines = dumped.frames.size();
+  for (const can::Frame& f : dumped.frames) {
+    const auto r = decoder.decode(f);
+    ASSERT_TRUE(r.ok()) << can::to_string(f) << ": " << to_string(r.reason());
     if (r.get<can::canopen::Sync>()) ++syncs;
     if (const auto* t = r.get<can::canopen::Tpdo1>()) (t->node.value() == 1 ? tpdo_x : tpdo_y) += 1;
     if (r.get<can::canopen::Rpdo1>()) ++rpdo;
     if (r.get<can::canopen::Heartbeat>()) ++heartbeats;
   }
-  // Every reply reached the master (the trials above are bit for bit). candump's own socket is a
-  // reader like any other and drops frames when the VM stalls it (26, then 135 of 2010 TPDO1 per
-  // node in two runs on a loaded host, none dropped by the drives): most of the run must be there.
+  // Every reply reached the master (the trials above are bit for bit); on the bus, every frame
+  // candump saw or its own socket reported dropped (a reader like any other, which a stalled VM
+  // can hold off).
   constexpr std::size_t kSyncs = 10U * 201U;
-  EXPECT_GE(syncs, 3U * kSyncs / 4U);
-  EXPECT_GE(tpdo_x, 3U * kSyncs / 4U);
-  EXPECT_GE(tpdo_y, 3U * kSyncs / 4U);
-  EXPECT_GE(rpdo, 2U * 3U * kSyncs / 4U);
-  EXPECT_GT(heartbeats, 10U);
+  const std::size_t lost = dumped.dropped;
+  EXPECT_GE(syncs + lost, kSyncs);
+  EXPECT_GE(tpdo_x + lost, kSyncs);
+  EXPECT_GE(tpdo_y + lost, kSyncs);
+  EXPECT_GE(rpdo + lost, 2U * kSyncs);
+  EXPECT_GT(heartbeats + lost, 10U);
+  std::printf("candump dropped %zu frames\n", lost);
   std::printf("candump: %zu SYNC, %zu + %zu TPDO1, %zu RPDO1 of %zu SYNC periods\n", syncs, tpdo_x,
               tpdo_y, rpdo, kSyncs);
   RecordProperty("candump_frames", std::to_string(lines));

@@ -31,8 +31,8 @@ endfunction()
 
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/artifacts)
 
-akfilc_fuzzer(fuzz_canopen LIBS akfilc_drive)
-akfilc_fuzzer(fuzz_daemon_config LIBS akfilc_daemon_config yaml-cpp)
+akfilc_fuzzer(fuzz_canopen LIBS akfilc_drive akfilc_simulation)
+akfilc_fuzzer(fuzz_daemon_config LIBS akfilc_daemon_config akfilc_simulation yaml-cpp)
 find_package(ZLIB REQUIRED)
 akfilc_fuzzer(fuzz_state_file LIBS akfilc_persistence ZLIB::ZLIB)
 

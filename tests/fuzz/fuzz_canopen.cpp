@@ -17,10 +17,13 @@
 // frames that are not valid()). The input bytes themselves are also parsed as candump text.
 //
 // Invariants (abort() on violation, after printing what broke):
-// - an accepted frame encodes back to the same frame on the wire and decodes again to the same
-//   message; accepted values are in their ranges (node 1..127, SYNC counters 0 or 1..240);
+// - an accepted frame encodes back to the same frame on the wire (an SDO frame: to its canonical
+//   form, unused bits zero) and decodes again to the same message; accepted values are in their
+//   ranges (node 1..127, SYNC counters 0 or 1..240);
 // - a rejected frame carries a known reason, and the flag reasons come first (error, extended,
 //   remote);
+// - the master's SDO requests (commissioning at bring-up, again after a node's boot-up) go to
+//   its own nodes; a simulated drive's SDO server answers them, so bring-up completes;
 // - the Decoder counts every frame exactly once, under the reason decode() gave;
 // - a statusword's CiA 402 state encodes back to the same bits; a drive state machine fed the
 //   controlwords stays in a state its own statusword reports;
@@ -39,12 +42,14 @@
 #include <cstring>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <akfilc/can/canopen.hpp>
 #include <akfilc/can/cia402.hpp>
 #include <akfilc/can/frame.hpp>
 #include <akfilc/can/in_memory_bus.hpp>
 #include <akfilc/drive/can_master.hpp>
+#include <akfilc/simulation/drive_sim_od.hpp>
 
 namespace {
 
@@ -84,13 +89,17 @@ void check_message_ranges(const co::DecodeResult& r, const can::Frame& f) {
     check(t->sync_counter <= co::kSyncCounterMax, "TPDO1 counter above 240 accepted", &f);
     check(co::NodeId::is_valid(t->node.value()), "TPDO1 node out of range", &f);
   }
+  if (const auto* q = std::get_if<co::Sdo>(&m)) {
+    check(co::NodeId::is_valid(q->node), "SDO node out of range", &f);
+  }
   if (const auto* n = std::get_if<co::Nmt>(&m)) {
     check(!n->node || co::NodeId::is_valid(n->node->value()), "NMT node out of range", &f);
   }
   // Typed access agrees with the variant.
   const int typed = (r.get<co::Nmt>() != nullptr) + (r.get<co::Sync>() != nullptr) +
                     (r.get<co::Heartbeat>() != nullptr) + (r.get<co::Emcy>() != nullptr) +
-                    (r.get<co::Rpdo1>() != nullptr) + (r.get<co::Tpdo1>() != nullptr);
+                    (r.get<co::Rpdo1>() != nullptr) + (r.get<co::Tpdo1>() != nullptr) +
+                    (r.get<co::Sdo>() != nullptr);
   check(typed == 1, "DecodeResult::get<T> does not find exactly one type", &f);
 }
 
@@ -143,7 +152,12 @@ class MasterHarness {
         bus_(256),
         master_ep_(bus_.connect({{}, deliver_errors_})),
         wire_(bus_.connect({{}, true})),
-        master_(*master_ep_, config((setup >> 2) & 3)) {}
+        master_(*master_ep_, config((setup >> 2) & 3)) {
+    for (std::size_t j = 0; j < master_.axes(); ++j) {
+      nodes_.push_back(
+          {drive::make_drive_dictionary(kNodes[j], {}, 0.1), drive::SdoServer(kNodes[j], {})});
+    }
+  }
 
   static drive::MasterConfig config(unsigned extra_axes) {
     drive::MasterConfig c;
@@ -159,14 +173,30 @@ class MasterHarness {
     return c;
   }
 
-  // Puts every axis in Operation enabled (TPDO1 with statusword 0x0027 waiting on the bus), so
-  // bring_up returns at its first poll without sleeping, and the master is running.
+  // Commissions every node (drain() answers the SDO requests), then puts every axis in
+  // Operation enabled (TPDO1 with statusword 0x0027 on the bus), so the master is running.
   void bring_up() {
-    for (std::size_t j = 0; j < master_.axes(); ++j) {
-      put(co::encode(co::Tpdo1{co::NodeId(kNodes[j]), 0x0027, 0}));
+    master_.begin_bring_up(now_, 10.0);
+    bool enabled_sent = false;
+    for (int step = 0; step < 10000; ++step) {
+      poll();
+      const drive::CanMaster::BringUp r = master_.bring_up_step(now_);
+      drain();
+      if (r == drive::CanMaster::BringUp::done) return;
+      check(r == drive::CanMaster::BringUp::pending, "bring_up failed with every node answering");
+      bool commissioned = true;
+      for (std::size_t j = 0; j < master_.axes(); ++j) {
+        commissioned =
+            commissioned && master_.commissioning(j).status() == drive::Commissioning::Status::done;
+      }
+      if (commissioned && !enabled_sent) {
+        for (std::size_t j = 0; j < master_.axes(); ++j) {
+          put(co::encode(co::Tpdo1{co::NodeId(kNodes[j]), 0x0027, 0}));
+        }
+        enabled_sent = true;
+      }
     }
-    check(master_.bring_up(0.001, 10.0), "bring_up failed with every axis enabled");
-    drain();
+    violated("bring_up did not finish with every node answering");
   }
 
   void put(const can::Frame& f) {
@@ -246,7 +276,8 @@ class MasterHarness {
     master_.poll(now_);
   }
 
-  // What the master sent: valid frames of the protocol, to its own nodes.
+  // What the master sent: valid frames of the protocol, to its own nodes; its SDO requests are
+  // answered by the node's server.
   void drain() {
     can::Frame f;
     while (!wire_->receive(f, std::chrono::nanoseconds(0))) {
@@ -265,11 +296,24 @@ class MasterHarness {
         bool own = false;
         for (std::size_t j = 0; j < master_.axes(); ++j) own = own || kNodes[j] == p->node.value();
         check(own, "the master sent RPDO1 to a node it does not drive", &f);
+      } else if (const auto* q = r.get<co::Sdo>()) {
+        check(q->to_server, "the master sent an SDO response", &f);
+        answer(*q, f);
       } else {
-        check(r.get<co::Nmt>() != nullptr, "the master sent something other than RPDO1/SYNC/NMT",
-              &f);
+        check(r.get<co::Nmt>() != nullptr,
+              "the master sent something other than RPDO1/SYNC/NMT/SDO", &f);
       }
     }
+  }
+
+  void answer(const co::Sdo& q, const can::Frame& f) {
+    for (std::size_t j = 0; j < master_.axes(); ++j) {
+      if (kNodes[j] != q.node) continue;
+      std::uint32_t written = 0;
+      if (const auto reply = nodes_[j].server.on_request(q, nodes_[j].od, written)) put(*reply);
+      return;
+    }
+    violated("the master sent an SDO request to a node it does not drive", &f);
   }
 
   void check_master() {
@@ -324,6 +368,11 @@ class MasterHarness {
   std::unique_ptr<can::InMemoryEndpoint> master_ep_;
   std::unique_ptr<can::InMemoryEndpoint> wire_;
   drive::CanMaster master_;
+  struct Node {
+    drive::ObjectDictionary od;
+    drive::SdoServer server;
+  };
+  std::vector<Node> nodes_;  ///< the simulated drives' SDO side, one per axis
   double now_ = 1000.0;
   unsigned last_sync_ = 0;
   std::uint64_t expected_frames_ = 0;
@@ -372,7 +421,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       check(f.valid(), "decode accepted a frame that is not valid()", &f);
       check_message_ranges(r, f);
       const can::Frame again = co::encode(r.message());
-      check(again == f, "an accepted frame does not encode back to itself", &f);
+      // An SDO frame's unused bits and bytes (CiA 301: "not used", "reserved") are ignored on
+      // receipt, so only its meaning must survive: encode gives the canonical frame (zeros).
+      check(again == f || r.get<co::Sdo>() != nullptr,
+            "an accepted frame does not encode back to itself", &f);
       const co::DecodeResult r3 = co::decode(again);
       check(r3.ok() && r3.message() == r.message(), "encode(decode(f)) decodes differently", &f);
       if (const auto* t = r.get<co::Tpdo1>()) check_cia402(t->statusword);

@@ -38,8 +38,8 @@
 #include <akfilc/config/yaml_reader.hpp>
 #include <akfilc/daemon/config.hpp>
 #include <akfilc/drive/can_master.hpp>
-#include <akfilc/experiment/scenario.hpp>
 #include <akfilc/reference/reference.hpp>
+#include <akfilc/simulation/scenario.hpp>
 
 namespace {
 

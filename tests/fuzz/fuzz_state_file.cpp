@@ -99,7 +99,8 @@ bool parse_and_round_trip(const std::uint8_t* data, std::size_t size, const char
   return true;
 }
 
-// Magic, version 1, length and CRC-32 made to fit the bytes (offsets as in state_file.cpp).
+// Magic, version 1, length and CRC-32 made to fit the bytes (offsets as in
+// src/persistence/state_format.cpp).
 std::vector<std::uint8_t> resealed(const std::uint8_t* data, std::size_t size) {
   constexpr std::size_t kMinFileBytes = 44;
   std::vector<std::uint8_t> b(data, data + size);

@@ -2,7 +2,18 @@
 # against the real akf-ilcd as separate processes. Every test uses a DDS domain of its own
 # (100..119 are tests/ops'), and everything runs on loopback only: the daemon's YAML names
 # config/dds/loopback.xml, the tools get it with --dds-config, and CYCLONEDDS_URI points at it
-# too for anything that might create a participant with Cyclone's defaults.
+# too for anything that might create a participant with Cyclone's defaults. The exception is
+# default_dds_test.cpp: the shipped domain 0 and no DDS options at all, as a user runs the tools.
+
+# ops::CommandGate alone (label unit): de-duplication, per-writer rate limits and the log
+# throttle with a stepped clock, no DDS.
+if(TARGET akfilc_command_gate)
+  add_executable(akfilc_command_gate_tests command_gate_test.cpp)
+  target_link_libraries(akfilc_command_gate_tests PRIVATE akfilc_command_gate spdlog::spdlog
+                        GTest::gtest_main akfilc_warnings)
+  gtest_discover_tests(akfilc_command_gate_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+endif()
+
 if(NOT TARGET akf-ilc-monitor OR NOT TARGET akf-ilc-ctl OR NOT TARGET akf-ilcd)
   return()
 endif()
@@ -26,7 +37,8 @@ add_executable(old_loop_stats_writer old_loop_stats_writer.c)
 target_link_libraries(old_loop_stats_writer PRIVATE akfilc_loop_stats_v1_idl CycloneDDS::ddsc)
 target_include_directories(old_loop_stats_writer PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 
-add_executable(akfilc_ops_process_tests ops_process_test.cpp dds_abuse_test.cpp)
+add_executable(akfilc_ops_process_tests ops_process_test.cpp dds_abuse_test.cpp
+               default_dds_test.cpp ops_persist_test.cpp)
 target_link_libraries(akfilc_ops_process_tests PRIVATE akfilc_dds_tools akfilc_persistence
                       nlohmann_json::nlohmann_json GTest::gtest_main akfilc_warnings)
 target_compile_definitions(akfilc_ops_process_tests PRIVATE
@@ -54,3 +66,4 @@ target_compile_definitions(akfilc_status_service_tests PRIVATE
   AKFILC_CTL_PATH="$<TARGET_FILE:akf-ilc-ctl>")
 gtest_discover_tests(akfilc_status_service_tests PROPERTIES LABELS dds TIMEOUT 60
                      ENVIRONMENT "${_akfilc_ops_env}" DISCOVERY_TIMEOUT 60)
+

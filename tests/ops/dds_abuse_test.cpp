@@ -52,7 +52,8 @@ std::string loop_config(const std::string& dir, int domain, int trials) {
   return test::ops_config(dir, std::max(domain, 0), trials, extra);
 }
 
-/// The daemon's machine-readable line at exit: LOOPSTATS cycles=.. p50_us=.. p99_us=.. ...
+/// The daemon's machine-readable line at exit (--loopstats): LOOPSTATS cycles=.. p50_us=..
+/// p99_us=.. ...
 struct LoopLine {
   long cycles = -1, overruns = -1, missing = -1;
   double p50_us = -1, p99_us = -1, max_us = -1;
@@ -93,7 +94,7 @@ class DaemonRun {
         dir_(test::fresh_dir(name)),
         p_(std::make_unique<Process>(
             std::vector<std::string>{test::kDaemon, loop_config(dir_, domain, trials), "--out",
-                                     dir_ + "/out"},
+                                     dir_ + "/out", "--loopstats"},
             dir_ + "/daemon.out", dir_ + "/daemon.err")) {}
   Process& process() { return *p_; }
   const std::string& dir() const { return dir_; }
@@ -618,7 +619,7 @@ FloodSent flood(dds_entity_t participant, double rate, const std::atomic<bool>& 
 //   accepted = 0; refused at most 20 a second from the flood's writer.
 // Memory: Cyclone keeps an instance per request id on the daemon's command reader (about 1 kB)
 // while the writer that sent it lives; the second flood shows that it is used again once that
-// writer has gone (a writer that lives and floods for ever costs memory: see the README).
+// writer has gone (a writer that lives and floods for ever costs memory: see docs/operations.md).
 // Lost: the command topic is reliable but keep-last 8 per instance on both sides, and an
 // instance is a (machine, request id). The flood's empty request ids are one instance, so when
 // more than 8 of them are in flight (written but not yet taken by the daemon's DDS thread) the

@@ -1,6 +1,7 @@
 # akf-ilcd under systemd (label service): the unit file (systemd-analyze verify and security),
 # the sd_notify protocol of the notifier and the watchdog gate, the in-process Controller whose
-# loop is stalled on purpose, and the real akf-ilcd talking to a test-bound NOTIFY_SOCKET.
+# loop is stalled on purpose, the real akf-ilcd talking to a test-bound NOTIFY_SOCKET, and its log
+# lines' priorities when its stderr is the journal (JOURNAL_STREAM).
 
 # --- the unit ------------------------------------------------------------------------------
 # `verify` wants ExecStart's binary to exist: a copy of the unit whose ExecStart is the build's
@@ -26,14 +27,14 @@ set_tests_properties(service.unit_verify service.unit_security PROPERTIES LABELS
 
 # --- the notifier, the gate, the stalled loop (in-process) -----------------------------------
 add_executable(akfilc_service_tests watchdog_gate_test.cpp notifier_test.cpp status_test.cpp
-               watchdog_stall_test.cpp)
+               watchdog_stall_test.cpp journal_test.cpp)
 target_link_libraries(akfilc_service_tests PRIVATE akfilc_service GTest::gtest_main
                       akfilc_warnings)
 target_compile_definitions(akfilc_service_tests PRIVATE AKFILC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(akfilc_service_tests PROPERTIES LABELS service DISCOVERY_TIMEOUT 60)
 
 # --- the real akf-ilcd and a NOTIFY_SOCKET ---------------------------------------------------
-add_executable(akfilc_service_process_tests notify_process_test.cpp)
+add_executable(akfilc_service_process_tests notify_process_test.cpp journal_process_test.cpp)
 target_link_libraries(akfilc_service_process_tests PRIVATE akfilc_daemon GTest::gtest_main
                       akfilc_warnings)
 target_compile_definitions(akfilc_service_process_tests PRIVATE

@@ -81,3 +81,24 @@ TEST(ServiceStatus, StateChangesButNotThePerTrialChurn) {
   rt.type = daemon::Event::Type::realtime;
   EXPECT_FALSE(service::event_status(rt, cfg).has_value());
 }
+
+TEST(ServiceStatus, AnUnsavedStateSaysSoAndNamesTheTrialOnDisk) {
+  daemon::PersistStatus p;
+  p.on_disk_next_trial = 3;
+  p.learned_next_trial = 5;
+  EXPECT_EQ(service::persist_note(p), "");  // on disk: nothing to add
+  EXPECT_EQ(service::on_disk_text(p),
+            "the state on disk resumes at trial 3 (learned up to trial 2)");
+  p.unsaved = true;
+  p.last_error = "No space left on device";
+  EXPECT_EQ(service::persist_note(p),
+            "; LEARNED STATE NOT SAVED (No space left on device): the state on disk resumes at "
+            "trial 3 (learned up to trial 2)");
+  p.holding = true;
+  p.on_disk_next_trial = -1;
+  EXPECT_EQ(service::persist_note(p),
+            "; HOLDING AT HOME until the learned state can be written (No space left on device): "
+            "no learned state on disk (a restart starts at trial 0)");
+  p.on_disk_next_trial = 0;
+  EXPECT_EQ(service::on_disk_text(p), "the state on disk resumes at trial 0 (nothing learned)");
+}

@@ -2,8 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <akfilc/experiment/runner.hpp>
-#include <akfilc/experiment/scenario.hpp>
 #include <akfilc/learning/diagnostics.hpp>
+#include <akfilc/simulation/scenario.hpp>
 
 using namespace akfilc;
 

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <akfilc/experiment/runner.hpp>
-#include <akfilc/experiment/scenario.hpp>
+#include <akfilc/simulation/scenario.hpp>
 
 using namespace akfilc;
 

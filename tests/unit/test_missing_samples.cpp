@@ -5,9 +5,9 @@
 
 #include <gtest/gtest.h>
 
-#include <akfilc/experiment/scenario.hpp>
 #include <akfilc/learning/axis_learner.hpp>
 #include <akfilc/learning/missing_samples.hpp>
+#include <akfilc/simulation/scenario.hpp>
 
 using namespace akfilc;
 

@@ -50,6 +50,24 @@ TEST(Plant, NoiseFreeFirstOrderFollowsTheDifferenceEquation) {
   }
 }
 
+TEST(Plant, ActuatorLagAndDelayShapeWhatTheMechanicsReceive) {
+  // ua(k) = c ua(k-1) + (1 - c) u(k), then d samples late (spec section 9's robustness cases).
+  AxisPlantConfig c = paper_axis(1, false);
+  c.noise = {};
+  c.actuator_lag = 0.6;
+  c.delay = 1;
+  AxisPlant p(c, 7, 1);
+  p.begin_trial(3);
+  double x = 0.02;
+  double ua = 0.0;  // ua(k-1) at the top of step k: what the one-sample delay hands on
+  for (int k = 0; k < 40; ++k) {
+    const double u = k < 20 ? 1.0 : -0.5;
+    x = 0.9608 * x + 0.000980 * ua;
+    ua = 0.6 * ua + 0.4 * u;
+    EXPECT_NEAR(p.step(u).measured, x, 1e-15) << k;
+  }
+}
+
 TEST(Plant, VariationFollowsTheSpecFormulas) {
   AxisPlant p(paper_axis(0, true), 1, 0);
   for (int i : {0, 1, 10, 37}) {

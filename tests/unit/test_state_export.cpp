@@ -3,8 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <akfilc/estimation/axis_estimator.hpp>
-#include <akfilc/experiment/scenario.hpp>
 #include <akfilc/learning/axis_learner.hpp>
+#include <akfilc/simulation/scenario.hpp>
 
 using namespace akfilc;
 

@@ -1,6 +1,7 @@
 # What `cmake --install` (and therefore the Debian package) puts where, besides the programs
 # (src/apps/CMakeLists.txt installs every one it builds, into CMAKE_INSTALL_BINDIR) and the
-# systemd unit (systemd/CMakeLists.txt, AKFILC_SYSTEMD_UNIT_DIR).
+# systemd unit (systemd/CMakeLists.txt, AKFILC_SYSTEMD_UNIT_DIR), the man pages and the bash
+# completion (share/CMakeLists.txt: MANDIR/man1/*.1.gz, DATADIR/bash-completion/completions/).
 # Included at the end of the top-level CMakeLists.txt.
 #
 #   ${CMAKE_INSTALL_FULL_SYSCONFDIR}/akf-ilc/       the configuration the programs read by default
@@ -9,7 +10,8 @@
 #     scenarios/*.yaml       config/scenarios/: drive-sim.yaml names scenarios/paper.yaml relative
 #                            to itself, so the scenarios must sit next to it
 #     dds/*.xml              config/dds/*.xml, the DDS (Cyclone) configuration, when there is one
-#   ${CMAKE_INSTALL_DOCDIR}/                        README.md, configuration.md
+#   ${CMAKE_INSTALL_DOCDIR}/                        README.md
+#   ${CMAKE_INSTALL_DOCDIR}/docs/                   docs/*.md, every page the README links to
 #   ${CMAKE_INSTALL_DOCDIR}/examples/               every shipped configuration, untouched
 #                                                   (config/*.yaml, scenarios/, dds/, *.csv): the
 #                                                   pristine copies to diff /etc/akf-ilc against
@@ -43,11 +45,19 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/scenarios/
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/dds/
         DESTINATION ${AKFILC_CONFIG_INSTALL_DIR}/dds OPTIONAL
         FILES_MATCHING PATTERN "*.xml")
+# The simulated drive's electronic data sheet (CiA 306), for axes[].eds.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/eds/
+        DESTINATION ${AKFILC_CONFIG_INSTALL_DIR}/eds FILES_MATCHING PATTERN "*.eds")
 
-install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/docs/configuration.md
-        DESTINATION ${CMAKE_INSTALL_DOCDIR})
+# The README and the pages it links to, in the repository's layout (README.md beside docs/), so
+# that its relative links (docs/daemon.md#lifecycle, ...) and the pages' links to each other
+# resolve in the installed copy too. install(DIRECTORY) lists docs/ at install time: a page added
+# later is installed without touching this rule.
+install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs
+        FILES_MATCHING PATTERN "*.md")
 # The examples keep the repository's layout, so their relative paths (scenario files, CSV
 # references, DDS files, all relative to the YAML file) still resolve there.
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples
-        FILES_MATCHING PATTERN "*.yaml" PATTERN "*.xml" PATTERN "*.csv")
+        FILES_MATCHING PATTERN "*.yaml" PATTERN "*.xml" PATTERN "*.csv" PATTERN "*.eds")
 

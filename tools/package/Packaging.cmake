@@ -47,7 +47,8 @@ string(CONCAT CPACK_PACKAGE_DESCRIPTION
     "state in /var/lib/akf-ilc.\n"
     "\n"
     "Also: akf-ilc-sim, the offline experiment, and akf-ilc-drive-sim, simulated CiA 402\n"
-    "drives for vcan.")
+    "drives for vcan; and the learning core as a static library with its headers and a CMake\n"
+    "package (find_package(akfilc), target akfilc::core) for embedding in another controller.")
 # Install layout: /usr for the programs and documentation; the absolute destinations (/etc,
 # the unit directory) are staged as they are.
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)

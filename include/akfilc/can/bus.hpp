@@ -138,24 +138,17 @@ class StatusCounters {
 // Error-frame constants of <linux/can/error.h>, repeated here so that code which builds or
 // checks error frames (the in-memory bus, tests, a drive simulator) needs no Linux header.
 namespace error_class {
-inline constexpr std::uint32_t kTxTimeout = 0x001;
-inline constexpr std::uint32_t kLostArbitration = 0x002;
+// The classes that only count as bus errors (BusStatus::bus_errors), with no change of state.
+inline constexpr std::uint32_t kTxTimeout = 0x001, kLostArbitration = 0x002, kProtocol = 0x008,
+                               kTransceiver = 0x010, kAck = 0x020, kBusError = 0x080;
 inline constexpr std::uint32_t kController = 0x004;  // details in data[1]
-inline constexpr std::uint32_t kProtocol = 0x008;
-inline constexpr std::uint32_t kTransceiver = 0x010;
-inline constexpr std::uint32_t kAck = 0x020;
-inline constexpr std::uint32_t kBusOff = 0x040;
-inline constexpr std::uint32_t kBusError = 0x080;
-inline constexpr std::uint32_t kRestarted = 0x100;
+inline constexpr std::uint32_t kBusOff = 0x040, kRestarted = 0x100;
 inline constexpr std::uint32_t kCounters = 0x200;  // tx counter in data[6], rx in data[7]
 }  // namespace error_class
-namespace controller_error {  // data[1] of a kController error frame
-inline constexpr std::uint8_t kRxOverflow = 0x01;
-inline constexpr std::uint8_t kTxOverflow = 0x02;
-inline constexpr std::uint8_t kRxWarning = 0x04;
-inline constexpr std::uint8_t kTxWarning = 0x08;
-inline constexpr std::uint8_t kRxPassive = 0x10;
-inline constexpr std::uint8_t kTxPassive = 0x20;
+namespace controller_error {  // data[1] of a kController error frame, receive and transmit side
+inline constexpr std::uint8_t kRxOverflow = 0x01, kTxOverflow = 0x02;
+inline constexpr std::uint8_t kRxWarning = 0x04, kTxWarning = 0x08;
+inline constexpr std::uint8_t kRxPassive = 0x10, kTxPassive = 0x20;
 inline constexpr std::uint8_t kActive = 0x40;  // back to error-active
 }  // namespace controller_error
 

@@ -16,6 +16,7 @@
 //                                  drive -> controller, once per SYNC
 //   RPDO1       0x200 + node  6    controlword u16 (0x6040), drive command i32 (0x2000, below);
 //                                  controller -> drive, applied at the next SYNC
+//   SDO         0x580 + node  8    server -> client, 0x600 + node: client -> server (sdo.hpp)
 //   heartbeat   0x700 + node  1    NMT state (0x00 boot-up, 0x04 stopped, 0x05 operational,
 //                                  0x7F pre-operational)
 //
@@ -42,6 +43,7 @@
 #include <variant>
 
 #include <akfilc/can/frame.hpp>
+#include <akfilc/can/sdo.hpp>
 
 namespace akfilc::can::canopen {
 
@@ -51,12 +53,10 @@ inline constexpr std::uint16_t kPositionActualValueObject = 0x6064;
 inline constexpr std::uint16_t kDriveCommandObject = 0x2000;  // RPDO1's target, see above
 inline constexpr std::int8_t kModeDriveCommand = -1;          // 0x6060 value for that mode
 
-inline constexpr std::uint32_t kNmtId = 0x000;
-inline constexpr std::uint32_t kSyncId = 0x080;
-inline constexpr std::uint32_t kEmcyBase = 0x080;
-inline constexpr std::uint32_t kTpdo1Base = 0x180;
-inline constexpr std::uint32_t kRpdo1Base = 0x200;
-inline constexpr std::uint32_t kHeartbeatBase = 0x700;
+// The broadcast COB-IDs, then the bases of the per-node ones (base + node id).
+inline constexpr std::uint32_t kNmtId = 0x000, kSyncId = 0x080;
+inline constexpr std::uint32_t kEmcyBase = 0x080, kTpdo1Base = 0x180, kRpdo1Base = 0x200,
+                               kHeartbeatBase = 0x700;
 inline constexpr std::uint8_t kPdo1Dlc = 6;
 
 // A CANopen node id, 1..127 by construction.
@@ -88,6 +88,11 @@ class NodeId {
   static constexpr std::uint8_t check(unsigned value);
   std::uint8_t value_;
 };
+
+// A node's COB-ID in the predefined connection set: its message's base plus the node id.
+[[nodiscard]] constexpr std::uint32_t cob_id(std::uint32_t base, NodeId node) noexcept {
+  return base + node.value();
+}
 
 enum class NmtCommand : std::uint8_t {
   start = 0x01,
@@ -140,7 +145,7 @@ struct Tpdo1 {
   friend bool operator==(const Tpdo1&, const Tpdo1&) = default;
 };
 
-using Message = std::variant<Nmt, Sync, Heartbeat, Emcy, Rpdo1, Tpdo1>;
+using Message = std::variant<Nmt, Sync, Heartbeat, Emcy, Rpdo1, Tpdo1, Sdo>;
 
 Frame encode(const Nmt& m) noexcept;
 Frame encode(const Sync& m) noexcept;
@@ -148,13 +153,14 @@ Frame encode(const Heartbeat& m) noexcept;
 Frame encode(const Emcy& m) noexcept;
 Frame encode(const Rpdo1& m) noexcept;
 Frame encode(const Tpdo1& m) noexcept;
+Frame encode(const Sdo& m) noexcept;
 Frame encode(const Message& m) noexcept;
 
 // Why a frame is not a message of this protocol.
 enum class Reject : std::uint8_t {
-  unknown_id,           // a COB-ID outside the mapping above (other PDOs, SDO, TIME, ...)
+  unknown_id,           // a COB-ID outside the mapping above (other PDOs, TIME, LSS, ...)
   invalid_node_id,      // 0x180/0x200/0x700 (node 0), or an NMT addressed to a node > 127
-  wrong_dlc,            // NMT, SYNC, heartbeat, EMCY of the wrong length; a PDO longer than 6
+  wrong_dlc,            // NMT, SYNC, heartbeat, EMCY, SDO of the wrong length; a PDO over 6
   truncated_pdo,        // a PDO shorter than its 6 mapped bytes
   unknown_nmt_command,  // NMT command byte not one of the five
   unknown_nmt_state,    // heartbeat state byte not one of the four
@@ -162,8 +168,11 @@ enum class Reject : std::uint8_t {
   remote_frame,         // RTR: not used by this subset
   error_frame,          // a controller report, not a message
   bad_sync_counter,     // a SYNC or TPDO1 counter byte outside 1..240
+  sdo_unknown_command,  // SDO command specifier 7 (or 5/6 on the server's channel)
+  sdo_block_transfer,   // SDO block upload/download: not part of this subset
+  sdo_bad_segment,      // SDO segment that is not the last but carries fewer than 7 bytes
 };
-inline constexpr std::size_t kRejectCount = 10;
+inline constexpr std::size_t kRejectCount = 13;
 inline constexpr std::uint8_t kSyncCounterMax = 240;  // CiA 301 0x1019 upper bound
 std::string_view to_string(Reject reason) noexcept;
 
@@ -189,6 +198,11 @@ class DecodeResult {
  private:
   std::variant<Message, Reject> value_;
 };
+
+namespace detail {
+// The SDO part of decode (sdo.cpp): a frame on node's SDO channel.
+DecodeResult decode_sdo(NodeId node, bool to_server, const Frame& f) noexcept;
+}  // namespace detail
 
 // Stateless decoding. Never reads past dlc, so any frame is safe to pass.
 DecodeResult decode(const Frame& frame) noexcept;

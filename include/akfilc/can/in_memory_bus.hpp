@@ -16,9 +16,8 @@
 // Mutexes are avoided because a mutex can put the real-time thread to sleep behind a thread
 // the scheduler has parked. The rare case of the holder being preempted is handled by the
 // spinner: after a short spin it sleeps 20 us, which lets a lower-priority holder run on its
-// core. (It used to sched_yield(), which under SCHED_FIFO hands the core only to threads of the
-// same priority: with two loop/drive pairs on two cores each loop spun on a lock whose holder,
-// its drive thread one priority below, had been preempted by the other loop, for minutes.)
+// core (sched_yield() would not: under SCHED_FIFO it hands the core only to threads of the same
+// priority).
 // Endpoints join and leave under the same lock (not a real-time operation: connect() allocates
 // the ring).
 

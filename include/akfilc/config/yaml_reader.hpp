@@ -13,6 +13,7 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <yaml-cpp/yaml.h>
@@ -72,6 +73,10 @@ class YamlMap {
 
   /// Rejects every key that was not read.
   void finish() const;
+  /// Values a site has still to measure: every scalar below this map that starts with `marker`
+  /// (e.g. "MEASURE metres per count of 0x6064"). Throws one ConfigError that names the first
+  /// and lists them all with file, line, key and what to measure (the rest of the text).
+  void refuse_placeholders(std::string_view marker) const;
 
   [[noreturn]] void fail(const std::string& key, const std::string& what) const;
   [[noreturn]] void fail_here(const std::string& what) const;

@@ -5,17 +5,20 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
-#include <akfilc/drive/drive_sim.hpp>
+#include <akfilc/drive/commissioning.hpp>
 #include <akfilc/estimation/parameter_filter.hpp>
 #include <akfilc/estimation/predictor.hpp>
 #include <akfilc/estimation/state_filter.hpp>
-#include <akfilc/experiment/scenario.hpp>
 #include <akfilc/learning/diagnostics.hpp>
+#include <akfilc/learning/error_source.hpp>
 #include <akfilc/learning/solver.hpp>
+#include <akfilc/learning/within_trial.hpp>
 #include <akfilc/lifted/arx_model.hpp>
 #include <akfilc/reference/reference.hpp>
+#include <akfilc/simulation/drive_sim_config.hpp>
 
 namespace akfilc::daemon {
 
@@ -29,6 +32,11 @@ struct AxisConfig {
   double max_step = 0.01;  ///< a position change beyond this in one sample is impossible [m]
   double x0 = 0.0;         ///< homed position [m]
   ArxModel nominal;        ///< the controller's model (orders na, nb and coefficients)
+  drive::ExpectedIdentity identity;  ///< checked against the drive's 0x1018 at bring-up
+  std::vector<drive::SdoWrite> sdo;  ///< drive-specific writes at bring-up, each read back
+  std::string eds;  ///< the drive's EDS (CiA 306), absolute; empty: none to check against
+  /// The within-trial correction: learning.within_trial, or the axis's own block over it.
+  WithinTrialConfig within_trial;
 };
 
 enum class BusBackend { socketcan, simulated };
@@ -37,9 +45,13 @@ struct BusConfig {
   BusBackend backend = BusBackend::simulated;
   std::string interface = "can0";   ///< socketcan only
   double heartbeat_timeout = 0.25;  ///< s without a heartbeat: the drive is lost
-  double bring_up_timeout = 5.0;    ///< s to reach Operation enabled
+  double bring_up_timeout = 5.0;    ///< s to commission the drives and reach Operation enabled
+  double heartbeat_period = 0.1;    ///< s, written to each drive's heartbeat producer 0x1017
+  double sdo_timeout = 0.2;         ///< s per SDO attempt at bring-up
+  int sdo_retries = 2;              ///< SDO attempts after the first
   /// simulated only: the in-process drives (plants from a scenario, the daemon's node ids and
-  /// scales, faults); built by the loader so that the daemon can start them directly.
+  /// scales, faults); built by the loader so that the daemon can start them directly. Plain
+  /// data: the simulator itself is assembled by akf-ilcd. No axes with socketcan.
   drive::DriveSimConfig simulation;
 };
 
@@ -61,6 +73,9 @@ struct TrialConfig {
   /// In Fault (drives quick-stopped and disabled): exit (status 3; a service manager restarts
   /// the daemon) or wait for an operator's reset-fault or stop over DDS (needs dds.enabled).
   enum class OnFault { exit, wait } on_fault = OnFault::exit;
+  /// A write of the learned state failed: continue (the trials go on, the failure is counted
+  /// and shown) or pause (hold at home, retrying, until the state is written; then go on).
+  enum class OnPersistFailure { cont, pause } on_persist_failure = OnPersistFailure::cont;
 };
 
 struct LearningConfig {
@@ -73,6 +88,7 @@ struct LearningConfig {
   StateFilterConfig state_filter;
   PredictorConfig predictor_config;
   DivergenceConfig divergence;
+  WithinTrialConfig within_trial;  ///< every axis's, unless the axis has its own block
 };
 
 struct RealtimeConfig {
@@ -107,18 +123,19 @@ struct DaemonConfig {
   DdsConfig dds;
 };
 
+/// The value an example configuration gives where a site must measure its own (see
+/// config/hardware-example.yaml): "MEASURE <what to measure>". The loader refuses the file and
+/// lists every one.
+inline constexpr std::string_view kPlaceholder = "MEASURE";
+
 /// Loads and validates. Throws ConfigError (file, line, key) for every problem, ReferenceError
 /// for a bad reference CSV.
 DaemonConfig load_daemon_config(const std::string& path);
 
-/// The simulated drives' plants lose `wear` of their gain per trial (b_i = b_0 (1 - wear i),
-/// spec section 2): the first trial index at which an axis's gain is gone, and that axis's name.
-/// A run that reaches it has lost control authority and ends in a divergence fault, as a worn-out
-/// tool should. {-1, ""}: no simulated axis wears (or the backend is SocketCAN).
-struct GainLifetime {
-  int trial = -1;
-  std::string axis;
-};
+/// drive::gain_lifetime of the simulated bus: a run that reaches it has lost control authority
+/// and ends in a divergence fault, as a worn-out tool should. {-1, ""}: no simulated axis wears
+/// (or the backend is SocketCAN).
+using GainLifetime = drive::GainLifetime;
 GainLifetime simulated_gain_lifetime(const DaemonConfig& config);
 
 /// A hash of everything that the learned state depends on (axes, orders, nominal models,

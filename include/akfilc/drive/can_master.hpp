@@ -1,16 +1,18 @@
 #pragma once
 // The CANopen master side of the drive protocol: what the controller runs against the axis
-// drives (the simulated ones of akf-ilc-drive-sim, or real CiA 402 drives with the mapping of the
-// README). It brings the nodes up (NMT start, CiA 402 to Operation enabled), homes them, and per
-// loop tick takes the feedback that has arrived (TPDO1), sends the drive commands (RPDO1) and
-// SYNC, watches heartbeats (consumer) and EMCY, and stops the drives safely (quick stop,
-// disable).
+// drives (the simulated ones of akf-ilc-drive-sim, or real CiA 402 drives with the mapping of
+// docs/can-protocol.md). It brings the nodes up (commissioning by SDO: identity, PDO mapping,
+// cycle period, heartbeat, mode; then NMT start, CiA 402 to Operation enabled), homes
+// them, and per loop tick takes the feedback that has arrived (TPDO1), sends the drive commands
+// (RPDO1) and SYNC, watches heartbeats (consumer) and EMCY, and stops the drives safely (quick
+// stop, disable).
 //
 // The per-tick calls (poll, send_commands, send_sync, check_heartbeats) use only fixed-size
 // storage: no allocation, no locks, no blocking (the bus is polled with a zero timeout), so the
 // real-time loop can call them. bring_up() and the other set-up calls may wait.
 
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -18,10 +20,19 @@
 #include <akfilc/can/bus.hpp>
 #include <akfilc/can/canopen.hpp>
 #include <akfilc/can/cia402.hpp>
+#include <akfilc/drive/commissioning.hpp>
+#include <akfilc/drive/sdo_client.hpp>
+#include <akfilc/drive/sdo_failure.hpp>
 
 namespace akfilc::drive {
 
 inline constexpr std::size_t kMaxAxes = 8;
+
+// The homing handshake of the drive-command mode -1 (docs/can-protocol.md, "Homing and SYNC
+// #0"): controlword bit 4 is operation-mode specific in CiA 402; here its rising edge homes the
+// axis for the next trial.
+inline constexpr std::uint16_t kControlwordHome = 1U << 4;   ///< rising edge: home, next trial
+inline constexpr std::uint16_t kStatuswordHomed = 1U << 12;  ///< the axis is homed for a trial
 
 /// Seconds on the steady clock: the time base of every `now` here.
 double monotonic_seconds() noexcept;
@@ -31,11 +42,16 @@ struct MasterAxisConfig {
   unsigned node = 1;
   double position_step = 1e-6;  ///< metres per encoder count
   double command_step = 1e-5;   ///< drive-command units per count
+  ExpectedIdentity identity;    ///< checked against 0x1018 at bring-up
+  std::vector<SdoWrite> sdo;    ///< drive-specific writes at bring-up, each read back
 };
 
 struct MasterConfig {
   std::vector<MasterAxisConfig> axes;
   double heartbeat_timeout = 0.25;  ///< s without a heartbeat before the node counts as lost
+  double period = 0.01;             ///< the SYNC period written to 0x1006 and 0x60C2 [s]
+  double heartbeat_producer = 0.1;  ///< written to each node's 0x1017 [s]
+  SdoTiming sdo;                    ///< per SDO transfer at bring-up
 };
 
 /// The latest TPDO1 of one axis.
@@ -55,6 +71,7 @@ enum class MasterFault : std::uint8_t {
   bus_off,
   error_passive,  ///< the controller's error counters passed 127: the bus is failing
   boot_up,
+  commissioning,  ///< an SDO of the bring-up failed or read back a wrong value (FaultReport::sdo)
 };
 std::string_view to_string(MasterFault f) noexcept;
 
@@ -65,6 +82,7 @@ struct FaultReport {
   std::uint16_t emcy_code = 0;
   std::uint8_t emcy_register = 0;
   double silence = 0.0;  ///< heartbeat_lost: s since the node's last heartbeat, when judged
+  SdoFailure sdo;        ///< commissioning: which object and why
 };
 
 class CanMaster {
@@ -75,7 +93,8 @@ class CanMaster {
   const MasterAxisConfig& axis_config(std::size_t axis) const { return config_.axes[axis]; }
 
   // ---- set-up ----
-  /// NMT start, then drive every axis to Operation enabled, pumping SYNC every `period` s until
+  /// Commission every node by SDO (commissioning.hpp), NMT start, then drive every axis to
+  /// Operation enabled, pumping SYNC every `period` s until
   /// all report it or `timeout` s pass. Returns false on timeout or fault (see fault()). Waits:
   /// for tools and tests; the loop uses begin_bring_up() and bring_up_step() instead.
   bool bring_up(double period, double timeout);
@@ -86,6 +105,12 @@ class CanMaster {
   /// (a fault, see fault(), or `timeout` s passed).
   void begin_bring_up(double now, double timeout) noexcept;
   BringUp bring_up_step(double now) noexcept;
+  /// While commissioning: waits at most `budget` for the nodes' SDO answers and handles every
+  /// frame that arrives, so that one loop tick runs many SDO exchanges instead of one (the
+  /// loop owns the bus; nothing else waits on it). Returns at once outside commissioning.
+  void await_commissioning(double now, std::chrono::nanoseconds budget) noexcept;
+  /// True while a node's commissioning has not finished (the bring-up's first part).
+  bool commissioning_pending() const noexcept;
   /// After a fault: forget it and the drives' last feedback, and begin a new bring-up (which
   /// resets drive faults with the controlword's fault-reset edge and NMT-starts a node that
   /// rebooted). The caller makes sure that the cause is gone (e.g. the bus is no longer bus-off).
@@ -128,9 +153,19 @@ class CanMaster {
   /// TPDO1 frames that answered an earlier SYNC than the last one sent (late), discarded.
   std::uint64_t late_replies() const noexcept { return late_; }
   double last_heartbeat(std::size_t axis) const noexcept { return last_heartbeat_[axis]; }
+  /// The commissioning of an axis at the last bring-up (its identity once done).
+  const Commissioning& commissioning(std::size_t axis) const noexcept { return commission_[axis]; }
 
  private:
   void raise(MasterFault f, int axis, std::uint16_t code = 0, std::uint8_t reg = 0) noexcept;
+  /// One received frame: what poll() does with each.
+  void handle(const can::Frame& frame, double now) noexcept;
+  void on_sdo(const can::canopen::Sdo& s, double now) noexcept;
+  /// Drives the commissioning of every axis; true once all are done.
+  bool commission_step(double now) noexcept;
+  void send_if(const std::optional<can::Frame>& f) noexcept {
+    if (f) (void)bus_.send(*f);
+  }
   int axis_of(unsigned node) const noexcept;
 
   can::Bus& bus_;
@@ -141,6 +176,7 @@ class CanMaster {
   std::array<AxisFeedback, kMaxAxes> feedback_{};
   std::array<double, kMaxAxes> last_heartbeat_{};
   std::array<bool, kMaxAxes> heartbeat_seen_{};
+  std::array<Commissioning, kMaxAxes> commission_{};
   bool heartbeat_deferred_ = false;  ///< the last check found a timeout and gave it grace
   can::canopen::Decoder decoder_;
   FaultReport fault_;

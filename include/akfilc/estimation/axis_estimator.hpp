@@ -3,6 +3,7 @@
 // state filter on its current estimate. This is what the real-time loop calls each tick:
 // step() is allocation-free.
 
+#include <akfilc/estimation/filter_snapshot.hpp>
 #include <akfilc/estimation/parameter_filter.hpp>
 #include <akfilc/estimation/predictor.hpp>
 #include <akfilc/estimation/state_filter.hpp>
@@ -29,12 +30,22 @@ class AxisEstimator {
   TrialEstimate estimate() const;
   const ParameterFilter& parameter_filter() const { return parameters_; }
   const StateFilter& state_filter() const { return state_; }
+  /// The filters' state now (no allocation: the loop saves it at a trial's start and end).
+  void save(FilterSnapshot& out) const noexcept;
+  /// Back to a saved state (no allocation), e.g. the trial-start state of a trial not learned.
+  void restore(const FilterSnapshot& in) noexcept;
+  /// Back to the nominal model and the initial covariances, as constructed (no allocation).
+  void reset() noexcept;
+
   /// For restoring persisted state (read_state, set_covariances).
   ParameterFilter& parameter_filter() { return parameters_; }
   StateFilter& state_filter() { return state_; }
 
  private:
+  ArxModel nominal_;
   double x0_;
+  ParameterFilterConfig filter_config_;
+  StateFilterConfig state_filter_config_;
   ParameterFilter parameters_;
   StateFilter state_;
 };

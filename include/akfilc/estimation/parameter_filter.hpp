@@ -52,10 +52,11 @@ struct ParameterFilterConfig {
 
 /// Counters and the latest values of one filter, for monitoring.
 struct ParameterFilterStats {
-  long updates = 0;         ///< samples that updated theta
-  long gated = 0;           ///< samples skipped by the excitation gate
-  long invalid = 0;         ///< samples skipped for missing or rejected feedback
-  double innovation = 0.0;  ///< nu of the latest update [m]
+  long updates = 0;                  ///< samples that updated theta
+  long gated = 0;                    ///< samples skipped by the excitation gate
+  long invalid = 0;                  ///< samples skipped for missing or rejected feedback
+  double innovation = 0.0;           ///< nu of the latest update [m]
+  double innovation_variance = 0.0;  ///< its expected variance S = phi^T P- phi + Reps [m^2]
 };
 
 template <int NP>
@@ -158,6 +159,17 @@ class ArxParameterFilter {
     reps_ = in[kR];
   }
 
+  /// y^(k+1 | u) after step(u(k-1), y(k)): the regressor with u(k) = u and the current theta
+  /// (the within-trial correction, spec section 9). No allocation.
+  double predict_next(double u) const noexcept {
+    double y = theta_(NP - 1);
+    for (int j = 0; j < na_; ++j) y += theta_(j) * yh_[j];
+    y += theta_(na_) * u;
+    for (int j = 1; j < nb_; ++j) y += theta_(na_ + j) * uh_[j - 1];
+    return y;
+  }
+  double input_gain() const noexcept { return theta_(na_); }  ///< b^_1
+
   const Vec& theta() const { return theta_; }
   const Mat& covariance() const { return P_; }
   const Vec& qth() const { return qth_; }
@@ -192,6 +204,7 @@ class ArxParameterFilter {
                .cwiseMin(qth_max_);
     ++stats_.updates;
     stats_.innovation = nu;
+    stats_.innovation_variance = S;
   }
 
   int na_;
@@ -228,11 +241,19 @@ class ParameterFilter {
   double reps() const {
     return std::visit([](const auto& f) { return f.reps(); }, impl_);
   }
+  double predict_next(double u) const noexcept {
+    return std::visit([&](const auto& f) { return f.predict_next(u); }, impl_);
+  }
+  double input_gain() const noexcept {
+    return std::visit([](const auto& f) { return f.input_gain(); }, impl_);
+  }
   const ParameterFilterStats& stats() const {
     return std::visit([](const auto& f) -> const ParameterFilterStats& { return f.stats(); },
                       impl_);
   }
   int parameter_count() const { return na_ + nb_ + 1; }
+  int na() const { return na_; }
+  int nb() const { return nb_; }
   /// The raw state (theta, P, Qth, Reps) for persistence and for the loop's trial-start
   /// snapshot: write_state/read_state do not allocate; out must hold state_size() doubles.
   int state_size() const {

@@ -1,27 +1,37 @@
 #pragma once
 // Between trials: the parameters of the next trial, theta^_{i+1|i}, from the end-of-trial
-// estimates theta^_0..theta^_i (spec 5c).
+// estimates theta^_0..theta^_i (spec 5c and 10).
 //
-// Predictors work on the physical parameters p = [a_1..a_na, b_1..b_nb, o], o = gamma/(1-sum a)
-// (not on gamma: gamma = (1 - a) o is curved whenever a wanders), and map back with
-// gamma = (1 - sum a) o.
+// The predictor works on three quantities that mean the same at every model order and that the
+// filter identifies well: p = [rho, beta, o], the pole scale rho (a_1 when na = 1, else the
+// largest pole magnitude), the gain beta = B(1) = sum b, and the offset o = gamma / (1 - sum a).
+// The next model keeps the latest estimate's shape and rescales it:
+//     a_j <- a_j (rho'/rho)^j   (every pole scaled by rho'/rho),   b_j <- b_j beta'/beta,
+//     gamma = (1 - sum a) o'.
+// With na = nb = 1 this is exactly the spec's trend over [a, b, o].
 //   hold   p_{i+1|i} = p_i (the paper's method).
-//   trend  one constant-velocity Kalman filter per parameter, state [p, p_dot] per trial,
+//   trend  one constant-velocity Kalman filter per quantity, state [p, p_dot] per trial,
 //          measurement p_i with the filter's end-of-trial variance, white-acceleration noise.
-//   auto   runs both on the same estimates and scores each one's one-trial-ahead prediction
-//          error, per parameter: J = exponentially weighted mean of ((p_i - p_i|i-1)/scale)^2.
-//          A parameter follows `trend` once J_trend < switch_on J_hold (after min_evidence
-//          scored trials) and goes back to `hold` when J_trend > switch_off J_hold. A plant that
-//          does not change gives trend only extrapolated noise (J_trend > J_hold: hold is
-//          kept); a drifting one makes hold's error the drift itself (J_hold >> J_trend).
-// Never plan with an unstable model (spec 5a): an unstable prediction falls back to the latest
-// estimate, and that to the nominal model.
+//   auto   four candidates: hold, trend of the offset only, of gain and offset, of all three.
+//          Each is scored by how well its predicted model explained the trial that followed:
+//          the recorded input replayed through the candidate's model, as the law uses it
+//          (incrementally, from the trial before), against the recorded output
+//          (J = exponentially weighted mean square of y - y^). A more extrapolating candidate
+//          takes over when J < switch_on J_current, a less extrapolating one when
+//          J < J_current / switch_off, after min_evidence scored trials. A plant that does not
+//          change gives the trends only extrapolated noise; a drifting one makes hold's output
+//          error the drift itself.
+// The model guard (model_guard.hpp) checks every prediction: a prediction that fails falls back
+// to the latest estimate, and that to the nominal model; the fallbacks are counted.
 
+#include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include <akfilc/estimation/model_guard.hpp>
 #include <akfilc/lifted/arx_model.hpp>
 
 namespace akfilc {
@@ -33,16 +43,20 @@ PredictorKind parse_predictor(const std::string& name);
 std::string to_string(PredictorKind kind);
 
 struct PredictorConfig {
-  // trend (spec 5c); a, b relative to their nominal scale, the offset in metres
-  double acc_std = 3e-4;           ///< white-acceleration std per trial^2, a and b
+  // trend (spec 5c); rho and beta relative to their nominal scale, the offset in metres
+  double acc_std = 3e-4;           ///< white-acceleration std per trial^2, rho and beta
   double acc_offset_std = 1e-6;    ///< white-acceleration std per trial^2, offset [m]
-  double rate0_std = 0.01;         ///< initial rate std per trial, a and b
+  double rate0_std = 0.01;         ///< initial rate std per trial, rho and beta
   double rate0_offset_std = 1e-4;  ///< initial rate std per trial, offset [m]
   // auto
-  double forgetting = 0.9;  ///< weight of the past in the prediction-error scores
-  double switch_on = 0.5;   ///< trend when J_trend < switch_on J_hold
-  double switch_off = 0.8;  ///< back to hold when J_trend > switch_off J_hold
-  int min_evidence = 3;     ///< scored trials before auto may choose trend
+  double forgetting = 0.9;   ///< weight of the past in the output scores
+  double switch_on = 0.8;    ///< a more extrapolating candidate below this fraction of the current
+  double switch_off = 0.95;  ///< a less extrapolating one below 1 / switch_off of the current
+  int min_evidence = 3;      ///< scored trials before auto may leave hold
+  // the model guard (model_guard.hpp)
+  double guard_radius = 0.9999;    ///< largest pole magnitude a planned model may have
+  double guard_separation = 0.02;  ///< smallest distance of a zero from a pole
+  ModelGuardConfig guard() const { return {guard_radius, guard_separation}; }
 };
 
 /// What the parameter filter ended trial i with.
@@ -51,29 +65,44 @@ struct TrialEstimate {
   Eigen::MatrixXd covariance;  ///< of theta = [a, b, gamma]
 };
 
+/// The trial the estimate came from, for auto's output score.
+struct TrialSignals {
+  const Eigen::VectorXd& applied;       ///< u(0..N-1), what the plant received
+  const Eigen::VectorXd& measured;      ///< y(0..N)
+  double x0 = 0.0;                      ///< the homed position
+  const std::uint8_t* valid = nullptr;  ///< y(k) valid where nonzero; nullptr: all
+};
+
 class Predictor {
  public:
+  static constexpr int kCandidates = 4;  ///< hold, offset, gain + offset, all
+  static constexpr int kQuantities = 3;  ///< rho, beta, o
+
   Predictor(PredictorKind kind, const ArxModel& nominal, const PredictorConfig& config = {});
 
-  /// Takes the estimate of the trial just finished.
-  void observe(const TrialEstimate& estimate);
-  /// theta^_{i+1|i}, stability-guarded. Before any observation: the nominal model.
+  /// Takes the estimate of the trial just finished (and, for auto's score, that trial's input
+  /// and output; without them auto keeps its choice).
+  void observe(const TrialEstimate& estimate, const TrialSignals* signals = nullptr);
+  /// theta^_{i+1|i}, guarded. Before any observation: the nominal model.
   ArxModel predict() const { return prediction_; }
   /// The latest estimate (hold's prediction), or the nominal model before any.
   const ArxModel& current() const { return current_; }
 
   PredictorKind kind() const { return kind_; }
-  /// Per physical parameter: true when its prediction comes from the trend filter.
-  const std::vector<bool>& uses_trend() const { return use_trend_; }
-  /// Short label for status output: "hold", "trend", or for auto e.g. "auto(b,o)".
+  /// The candidate in use: 0 hold, 1 offset, 2 gain and offset, 3 all.
+  int choice() const { return choice_; }
+  /// Short label: "hold", "trend", or for auto "auto(hold)", "auto(trend:o)",
+  /// "auto(trend:gain,o)", "auto(trend:pole,gain,o)".
   std::string describe() const;
-  /// Prediction-error scores of auto, per parameter (relative to the scale, squared).
-  const std::vector<double>& score_hold() const { return j_hold_; }
-  const std::vector<double>& score_trend() const { return j_trend_; }
-  /// The trend filters' rate estimates, per parameter (per trial).
+  /// auto's scores per candidate: RMS one-trial-ahead output prediction error [m] (NaN before
+  /// the first scored trial).
+  std::array<double, kCandidates> scores() const;
+  int scored() const { return scored_; }
+  /// The trend filters' rate estimates per trial: [rho, beta, o].
   std::vector<double> rates() const;
-  /// Times the stability guard replaced an unstable prediction.
+  /// Times the model guard replaced a prediction, and why the latest one was (empty: never).
   int guarded() const { return guarded_; }
+  const std::string& guard_reason() const { return guard_reason_; }
   int observations() const { return observations_; }
 
   /// Everything the predictor has learned, as numbers (for persistence); import_state throws
@@ -82,29 +111,35 @@ class Predictor {
   void import_state(const std::vector<double>& state);
 
  private:
-  Eigen::VectorXd physical(const ArxModel& m) const;
-  ArxModel from_physical(const Eigen::VectorXd& p) const;
+  Eigen::Vector3d quantities(const ArxModel& m) const;
+  Eigen::Vector3d variances(const TrialEstimate& e) const;
+  ArxModel candidate_model(int candidate) const;
+  void score(const TrialSignals& s);
+  void remember(const TrialSignals* s);
+  void update_trend(const Eigen::Vector3d& z, const Eigen::Vector3d& var);
+  void decide();
   void update_prediction();
 
   PredictorKind kind_;
   ArxModel nominal_;
   PredictorConfig cfg_;
-  int np_;
-  Eigen::VectorXd scale_;
+  Eigen::Vector3d scale_;
   ArxModel current_;
   ArxModel prediction_;
-  // trend: per parameter, state [p, rate] and its 2 x 2 covariance
-  std::vector<Eigen::Vector2d> x_;
-  std::vector<Eigen::Matrix2d> P_;
-  Eigen::VectorXd hold_pred_;
-  Eigen::VectorXd trend_pred_;
-  std::vector<double> j_hold_;
-  std::vector<double> j_trend_;
-  std::vector<bool> use_trend_;
+  // trend: per quantity, state [p, rate] and its 2 x 2 covariance
+  std::array<Eigen::Vector2d, kQuantities> x_{};
+  std::array<Eigen::Matrix2d, kQuantities> P_{};
+  std::array<ArxModel, kCandidates> candidates_{};  ///< each candidate's (guarded) prediction
+  std::array<double, kCandidates> j_{};
+  int choice_ = 0;
   double weight_sum_ = 0.0;
   int scored_ = 0;
   int observations_ = 0;
   int guarded_ = 0;
+  std::string guard_reason_;
+  // the last trial's signals, for the next score
+  Eigen::VectorXd prev_u_, prev_y_;
+  std::vector<std::uint8_t> prev_valid_;
 };
 
 }  // namespace akfilc

@@ -8,9 +8,14 @@
 
 namespace akfilc {
 
-/// trials.csv: trial, method, axis, mae, mae_true, rms, max_abs, then the diagnostics.
+/// trials.csv: trial, method, axis, mae, mae_true, rms, max_abs, then the diagnostics and the
+/// first coefficients (parameters.csv has all). Text cells are quoted as RFC 4180 says.
 void write_trials_csv(const std::string& path, const Scenario& s,
                       const std::vector<MethodRun>& runs);
+/// parameters.csv, long format: trial, method, axis, parameter (a1.., b1.., o), planned (the
+/// model the next input was planned with), true (the plant of the trial).
+void write_parameters_csv(const std::string& path, const Scenario& s,
+                          const std::vector<MethodRun>& runs);
 /// traces.csv: the final trial of every method, method, axis, k, r, y, y_true, y_filtered, u.
 void write_traces_csv(const std::string& path, const Scenario& s,
                       const std::vector<MethodRun>& runs);

@@ -7,19 +7,24 @@
 //   akf-hold   AKF-ILC, predictor hold (the paper's method)
 //   akf-trend  AKF-ILC, predictor trend
 //   akf-auto   AKF-ILC, predictor auto (the product default)
+//   akf-auto-wt  akf-auto with the within-trial correction `inverse` (spec section 9)
 //   oracle     the same law handed the plant's true models of trials i and i+1 (a yardstick)
 
+#include <array>
 #include <functional>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
-#include <akfilc/experiment/scenario.hpp>
+#include <akfilc/estimation/predictor.hpp>
+#include <akfilc/lifted/arx_model.hpp>
+#include <akfilc/plant/plant.hpp>
+#include <akfilc/simulation/scenario.hpp>
 
 namespace akfilc {
 
-enum class Method { pid, norm_ilc, akf_hold, akf_trend, akf_auto, oracle };
+enum class Method { pid, norm_ilc, akf_hold, akf_trend, akf_auto, akf_auto_wt, oracle };
 Method parse_method(const std::string& name);  ///< throws std::invalid_argument
 std::string to_string(Method m);
 std::vector<Method> default_methods();  ///< the five of the paper's comparison
@@ -34,12 +39,21 @@ struct AxisTrialRecord {
   double contraction = 0.0;  ///< of the update after this trial (NaN: no learning)
   bool monotonic = true;
   std::string predictor;
+  std::array<double, Predictor::kCandidates> scores{};  ///< auto's output scores [m] (NaN: none)
+  int guarded = 0;                                      ///< model-guard fallbacks so far
   double a_hat = 0.0;  ///< first coefficients of the model the next input was planned with
   double b_hat = 0.0;
   double o_hat = 0.0;
   double a_true = 0.0;  ///< the plant of this trial
   double b_true = 0.0;
   double o_true = 0.0;
+  double wt_gain = 0.0;       ///< the within-trial correction's gain in this trial (0: off)
+  int wt_active = 0;          ///< samples it corrected
+  int wt_backoffs = 0;        ///< its guard's interventions so far: gain halved, ...
+  int wt_cuts = 0;            ///< ... in-trial cuts, ...
+  int wt_filtered = 0;        ///< ... and trials planned with the robustness filter
+  ArxModel next;              ///< every coefficient of the model the next input was planned with
+  AxisTrialParameters plant;  ///< every coefficient of this trial's plant
 };
 
 /// One axis over the final trial, k = 0..N (u has N entries, k = 0..N-1).

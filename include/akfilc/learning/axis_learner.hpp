@@ -3,6 +3,7 @@
 // apply the learning law (spec 6), and report the diagnostics (spec 7). This is what the
 // learning thread calls after each trial; the offline experiment calls the same object.
 
+#include <array>
 #include <optional>
 #include <string>
 #include <utility>
@@ -13,6 +14,7 @@
 #include <akfilc/estimation/predictor.hpp>
 #include <akfilc/learning/diagnostics.hpp>
 #include <akfilc/learning/ilc_law.hpp>
+#include <akfilc/learning/within_trial.hpp>
 
 namespace akfilc {
 
@@ -25,6 +27,9 @@ struct LearnerConfig {
   PredictorConfig predictor_config;
   DivergenceConfig divergence;
   int contraction_iterations = 30;
+  /// The within-trial correction this axis's next inputs are planned for (spec section 9).
+  WithinTrialConfig within_trial;
+  double period = 0.01;  ///< Ts [s], for the robustness filter's cut-off
 };
 
 struct LearnOutcome {
@@ -37,6 +42,10 @@ struct LearnOutcome {
   ArxModel current;  ///< G^_i: the model of the trial just run
   ArxModel next;     ///< G^_{i+1}: the model the next input was planned with
   std::string predictor;
+  /// auto's output scores per candidate (Predictor::scores(); NaN for hold, trend, the baseline).
+  std::array<double, Predictor::kCandidates> scores{};
+  int guarded = 0;          ///< model-guard fallbacks so far
+  std::string guard_event;  ///< why the model of this trial was replaced (empty: it was not)
 };
 
 class AxisLearner {
@@ -48,7 +57,9 @@ class AxisLearner {
   /// After trial i: e_i = r - y_i and, for the adaptive learner, the parameter filter's
   /// end-of-trial estimate (nullopt when the trial did not excite the filter enough to count).
   /// Computes u_{i+1} unless the guard has fired.
-  LearnOutcome learn(const Eigen::VectorXd& e_i, const std::optional<TrialEstimate>& estimate);
+  /// signals: the trial's input and output, for auto's output score (nullptr: not scored).
+  LearnOutcome learn(const Eigen::VectorXd& e_i, const std::optional<TrialEstimate>& estimate,
+                     const TrialSignals* signals = nullptr);
   /// The same law with models given from outside (the oracle of the experiment).
   LearnOutcome learn_with_models(const Eigen::VectorXd& e_i, const ArxModel& current,
                                  const ArxModel& next);
@@ -58,6 +69,7 @@ class AxisLearner {
   /// The model the parameter filter should start the next trial from.
   const ArxModel& prior() const { return prior_; }
   const Predictor& predictor() const { return predictor_; }
+  double x0() const { return x0_; }
   bool diverged() const { return guard_.tripped(); }
 
   /// The learner's state as named arrays of numbers (for persistence): "input", "prior",
@@ -66,6 +78,14 @@ class AxisLearner {
   void import_state(const std::vector<std::pair<std::string, std::vector<double>>>& state);
   /// Replaces the next input (e.g. restored, or kept when a trial is not learned from).
   void set_input(const Eigen::VectorXd& u) { u_ = u; }
+
+  /// After learn(): the next trial's within-trial plan from the trial's error and what its
+  /// correction did; may low-pass the next input (the robustness filter, spec section 9).
+  const CorrectionPlan& plan_correction(const ErrorStats& error, const CorrectionReport& report,
+                                        const ArxModel& next) {
+    return planner_.plan_next(error, report, next, u_);
+  }
+  const CorrectionPlanner& planner() const { return planner_; }
 
  private:
   LearnOutcome apply(const Eigen::VectorXd& e_i, const ArxModel& current, const ArxModel& next,
@@ -79,6 +99,8 @@ class AxisLearner {
   DivergenceGuard guard_;
   Eigen::VectorXd u_;
   ArxModel prior_;
+  CorrectionPlanner planner_;
+  int current_fallbacks_ = 0;  ///< end-of-trial estimates the guard replaced
 };
 
 }  // namespace akfilc

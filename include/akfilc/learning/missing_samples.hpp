@@ -3,11 +3,8 @@
 //
 // The update (spec eq. 14, u_{i+1} = u_i + L e_i) acts on the whole lifted error vector. Setting
 // e(k) = 0 where y(k) was lost punches a notch of depth e(k) into an otherwise smooth error, and
-// L, which inverts a low-pass plant, answers a notch with a large high-frequency input: one lost
-// sample at k = 72 of trial 0 (where e is about r, 0.1 m) made trial 1's input jump from -1 to
-// +31 to -42 around k = 72, the axis moved 3 cm in a sample, those samples were rejected as
-// impossible, their error was zeroed again, and the spike never learned away. Measured in
-// tests/daemon (DaemonBadInput.*, DaemonSafety.*): the cause of the "impossible jumps under load".
+// L, which inverts a low-pass plant, answers a notch with a large high-frequency input that the
+// next trial's axis cannot follow (docs/daemon.md, bad samples).
 //
 // What is used instead: the error at an invalid sample is the straight line between the nearest
 // valid samples on both sides (the nearest one where there is only one side). That is what a

@@ -1,19 +1,15 @@
 #pragma once
-// The daemon's DDS side (issue 5): one ordinary thread that owns every DDS call of akf-ilcd.
+// The daemon's DDS side: one ordinary thread that owns every DDS call of akf-ilcd.
 //
 //   main thread --post_state / post_trial--> [bounded queue] --> DDS thread --> dds_write
 //   loop thread --relaxed atomics (LoopStats)-------------------> DDS thread (every stats_period)
-//   akfilc/command --> DDS thread: validate, de-duplicate, rate-limit --> CommandHandler --> reply
+//   akfilc/command --> DDS thread: CommandGate (validate, de-duplicate, rate-limit) --> reply
 //
 // The loop thread never calls DDS and is never called by it: statistics are read from its
 // atomics. post_* never wait for the network (they queue and wake the thread; a full queue drops
 // the oldest trace first). Commands are answered on akfilc/command_reply with accepted or
-// rejected and why; a command for another machine id is ignored (it is another daemon's).
-// Malformed commands are rejected before anything else; at most 20 commands a second are taken
-// from each DDS writer (so that one flooding client cannot lock the operators' tools out); the
-// log gets every accepted command and at most a few rejections a second from each writer (the
-// rest are counted, see ServiceCounters); a peer's text reaches the log cut short and without
-// control characters.
+// rejected and why, as ops::CommandGate decides (include/akfilc/ops/command_gate.hpp; each DDS
+// writer is one of its writers); what it leaves out of the log is counted, see ServiceCounters.
 
 #include <condition_variable>
 #include <cstdint>
@@ -27,6 +23,7 @@
 
 #include <akfilc/daemon/config.hpp>
 #include <akfilc/daemon/controller.hpp>
+#include <akfilc/ops/command_gate.hpp>
 #include <akfilc/runtime/loop_stats.hpp>
 
 namespace akfilc::ops {
@@ -41,19 +38,8 @@ struct StateSnapshot {
   int fault_axis = -1;
   std::uint16_t emcy_code = 0;
   double fault_value = 0.0;
+  daemon::PersistStatus persist;  ///< the learned state against the state file
 };
-
-enum class CommandKind : std::uint8_t { start, pause, resume, stop, reset_learning, reset_fault };
-
-struct Command {
-  CommandKind kind = CommandKind::stop;
-  std::int64_t trials = 0;  ///< start only
-  std::string sender;
-  std::string request_id;
-};
-
-/// Runs on the DDS thread: must decide quickly and never block on the loop.
-using CommandHandler = std::function<daemon::CommandResult(const Command&)>;
 
 /// What the DDS thread did since start; published on akfilc/loop_stats (LoopStats.service).
 /// Every command taken for this machine counts once in `commands` and in exactly one of the five
@@ -90,6 +76,9 @@ class StatusService {
   void post_state(const StateSnapshot& s);
   /// A completed trial: its status per axis, the loop statistics, and (if dds.traces) its trace.
   void post_trial(const daemon::TrialReport& r, std::vector<daemon::Controller::Trace> traces);
+  /// A write of the learned state failed (main thread): counted in LoopStats.persist_failures, so
+  /// that an operator's alert sees what otherwise only the log says.
+  void count_persist_failure();
   /// A snapshot of the counters (any thread; e.g. for the daemon's summary at exit).
   ServiceCounters counters() const;
 

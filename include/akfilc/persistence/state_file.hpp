@@ -1,6 +1,6 @@
 #pragma once
 // The daemon's learned state on disk: what lets a restart resume at the next trial with the same
-// input, bit for bit (issue 4, "Persistence").
+// input, bit for bit.
 //
 // Content: a format version, a hash of the configuration that matters for learning, the index of
 // the next trial, and per axis a list of named arrays of doubles (the next input, the filter

@@ -14,6 +14,9 @@
 //                    unit circle
 //     sensor drift   o_i = o_0 + drift i + rw_o(i)
 // rw_*(i) are random walks (sum of i Gaussian steps; relative for a and b, metres for o).
+// What the controller's model never has (the robustness cases of spec section 9), optional:
+//     actuator lag   the plant receives ua(k) = c ua(k-1) + (1 - c) u(k) instead of u(k)
+//     delay          ... and that d samples late: ua(k - d)
 // The noise of trial i comes from its own stream, seeded from (seed, axis, i), so that every
 // method of an experiment, and a trial replayed over the bus, sees the same noise.
 
@@ -49,6 +52,8 @@ struct AxisPlantConfig {
   double x0 = 0.0;      ///< homed position [m]
   PlantVariation variation;
   PlantNoise noise;
+  double actuator_lag = 0.0;  ///< c in [0, 1): ua(k) = c ua(k-1) + (1 - c) u(k)
+  int delay = 0;              ///< d: pure input delay in samples
 };
 
 /// The true plant of one axis during one trial.
@@ -88,8 +93,10 @@ class AxisPlant {
   int axis_index_;
   int trial_ = -1;
   AxisTrialParameters params_;
-  std::vector<double> x_hist_;  // x(k), x(k-1), ...
-  std::vector<double> u_hist_;  // u(k-1), u(k-2), ...
+  std::vector<double> x_hist_;   // x(k), x(k-1), ...
+  std::vector<double> u_hist_;   // u(k-1), u(k-2), ...
+  std::vector<double> delayed_;  // ua(k-1) .. ua(k-d), the delay line
+  double lagged_ = 0.0;          // ua(k-1)
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
 };

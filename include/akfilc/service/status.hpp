@@ -20,4 +20,13 @@ std::string trial_status(const daemon::TrialReport& report, const daemon::Daemon
 std::optional<std::string> event_status(const daemon::Event& event,
                                         const daemon::DaemonConfig& config);
 
+/// Where the state file stands, for an operator: "the state on disk resumes at trial 3 (learned
+/// up to trial 2)", or that there is none.
+std::string on_disk_text(const daemon::PersistStatus& persist);
+
+/// What STATUS= adds while the learned state is not on disk (a restart would lose it): "" when it
+/// is, else "; LEARNED STATE NOT SAVED (why): <on_disk_text>", or "HOLDING AT HOME" with
+/// trial.on_persist_failure: pause.
+std::string persist_note(const daemon::PersistStatus& persist);
+
 }  // namespace akfilc::service

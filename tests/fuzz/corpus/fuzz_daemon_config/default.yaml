@@ -92,8 +92,8 @@ learning:
     rate0_std: 0.01                # trend: initial rate std per trial
     rate0_offset_std: 1.0e-4
     forgetting: 0.9                # auto: weight of the past in the scores
-    switch_on: 0.5                 # auto: trend below this fraction of hold's score
-    switch_off: 0.8                # auto: back to hold above this fraction
+    switch_on: 0.8                 # auto: a more extrapolating candidate below this fraction of the current one's score
+    switch_off: 0.95               # auto: a less extrapolating one below 1/switch_off of it
     min_evidence: 3                # auto: scored trials before trend may be chosen
   divergence:                      # divergence guard (spec 7)
     enabled: true

@@ -3,7 +3,7 @@
 #include <stdexcept>
 
 #include <akfilc/config/yaml_reader.hpp>
-#include <akfilc/experiment/scenario.hpp>
+#include <akfilc/simulation/scenario.hpp>
 
 namespace akfilc {
 
@@ -23,58 +23,6 @@ Scenario builtin_scenario(const std::string& name) {
     s.axes.push_back(a);
   }
   return s;
-}
-
-// The settings blocks shared by scenario files and the daemon's configuration (one reader each,
-// so that both files read alike).
-void read_filter(YamlMap& f, ParameterFilterConfig& c) {
-  c.alpha = f.number("alpha", c.alpha, Range::open(0, 1));
-  c.beta = f.number("beta", c.beta, Range::open(0, 1));
-  c.u_gate = f.number("u_gate", c.u_gate, Range::non_negative());
-  c.reps0 = f.number("reps0", c.reps0, Range::positive());
-  c.reps_min = f.number("reps_min", c.reps_min, Range::positive());
-  c.qth_std_init = f.number("qth_std_init", c.qth_std_init, Range::positive());
-  c.qth_std_min = f.number("qth_std_min", c.qth_std_min, Range::positive());
-  c.qth_std_max = f.number("qth_std_max", c.qth_std_max, Range::positive());
-  if (c.qth_std_max < c.qth_std_min) f.fail("qth_std_max", "must be >= qth_std_min");
-  c.p0_std = f.number("p0_std", c.p0_std, Range::positive());
-  c.p0_offset_std = f.number("p0_offset_std", c.p0_offset_std, Range::positive());
-  c.trial_std = f.number("trial_std", c.trial_std, Range::non_negative());
-  c.trial_offset_std = f.number("trial_offset_std", c.trial_offset_std, Range::non_negative());
-  f.finish();
-}
-
-void read_state_filter(YamlMap& f, StateFilterConfig& c) {
-  c.alpha = f.number("alpha", c.alpha, Range::open(0, 1));
-  c.beta = f.number("beta", c.beta, Range::open(0, 1));
-  c.qx0 = f.number("qx0", c.qx0, Range::positive());
-  c.rx0 = f.number("rx0", c.rx0, Range::positive());
-  c.qx_min = f.number("qx_min", c.qx_min, Range::positive());
-  c.rx_min = f.number("rx_min", c.rx_min, Range::positive());
-  c.p0 = f.number("p0", c.p0, Range::positive());
-  f.finish();
-}
-
-void read_predictor_settings(YamlMap& f, PredictorConfig& c) {
-  c.acc_std = f.number("acc_std", c.acc_std, Range::non_negative());
-  c.acc_offset_std = f.number("acc_offset_std", c.acc_offset_std, Range::non_negative());
-  c.rate0_std = f.number("rate0_std", c.rate0_std, Range::positive());
-  c.rate0_offset_std = f.number("rate0_offset_std", c.rate0_offset_std, Range::positive());
-  c.forgetting = f.number("forgetting", c.forgetting, Range::open(0, 1));
-  c.switch_on = f.number("switch_on", c.switch_on, Range::open(0, 1));
-  c.switch_off = f.number("switch_off", c.switch_off, Range::positive());
-  if (c.switch_off < c.switch_on) f.fail("switch_off", "must be >= switch_on");
-  c.min_evidence = static_cast<int>(f.integer("min_evidence", c.min_evidence, 1, 1000));
-  f.finish();
-}
-
-void read_divergence(YamlMap& f, DivergenceConfig& c) {
-  c.enabled = f.boolean("enabled", c.enabled);
-  c.worse_than_idle =
-      f.number("worse_than_idle", c.worse_than_idle, Range{1.0, 1e308, true, false});
-  c.streak = f.number("streak", c.streak, Range{1.0, 1e308, true, false});
-  c.significance = f.number("significance", c.significance, Range{1.0, 1e308, true, false});
-  f.finish();
 }
 
 namespace {
@@ -100,47 +48,89 @@ TransferFunction read_tf(YamlMap& m, const std::string& what) {
   }
 }
 
-AxisScenario read_axis(YamlMap& a, int index, int trials) {
-  AxisScenario ax;
-  ax.plant = paper_axis(index % 2, false);
-  ax.plant.name = a.string("name", index == 0   ? "X"
-                                   : index == 1 ? "Y"
-                                                : "A" + std::to_string(index));
+// The plant section; the first two axes default to the paper's X and Y.
+void read_plant(YamlMap& a, int index, AxisPlantConfig& plant) {
   if (auto p = a.map("plant")) {
-    if (p->has("numerator") || p->has("denominator")) ax.plant.tf = read_tf(*p, "plant");
-    if (!ax.plant.tf.is_stable()) {
+    if (p->has("numerator") || p->has("denominator")) plant.tf = read_tf(*p, "plant");
+    if (!plant.tf.is_stable()) {
       p->fail("denominator", "the plant is unstable (largest pole magnitude " +
-                                 std::to_string(ax.plant.tf.spectral_radius()) + " >= 1)");
+                                 std::to_string(plant.tf.spectral_radius()) + " >= 1)");
     }
-    ax.plant.offset = p->number("offset", ax.plant.offset);
-    ax.plant.x0 = p->number("x0", ax.plant.x0);
+    plant.offset = p->number("offset", plant.offset);
+    plant.x0 = p->number("x0", plant.x0);
+    plant.actuator_lag = p->number("actuator_lag", 0.0, Range::half_open(0, 1));
+    plant.delay = static_cast<int>(p->integer("delay", 0, 0, 100));
     p->finish();
   } else if (index > 1) {
     a.fail("plant", "missing (only the first two axes default to the paper's)");
   } else {
-    ax.plant.x0 = index == 1 ? 0.02 : 0.0;
+    plant.x0 = index == 1 ? 0.02 : 0.0;
   }
-  if (auto v = a.map("variation")) {
-    auto& var = ax.plant.variation;
-    var.wear = v->number("wear", 0.0, Range::half_open(0, 1));
-    if (trials > 1 && 1.0 - var.wear * (trials - 1) <= 0.0) {
-      v->fail("wear", "drives the gain to zero or below by trial " + std::to_string(trials - 1) +
-                          " (1 - wear * i must stay > 0)");
-    }
-    var.pole_amplitude = v->number("pole_amplitude", 0.0, Range::half_open(0, 1));
-    var.pole_period = v->number("pole_period", 0.0, Range::non_negative());
-    if (var.pole_amplitude > 0.0 && var.pole_period <= 0.0) {
-      v->fail("pole_period", "must be > 0 when pole_amplitude is set");
-    }
-    var.drift = v->number("drift", 0.0);
-    if (auto rw = v->map("random_walk")) {
-      var.rw_a = rw->number("a", 0.0, Range::non_negative());
-      var.rw_b = rw->number("b", 0.0, Range::non_negative());
-      var.rw_offset = rw->number("offset", 0.0, Range::non_negative());
-      rw->finish();
-    }
-    v->finish();
+}
+
+// The trial-to-trial variation of spec section 2 (wear, pole oscillation, drift, random walk).
+void read_variation(YamlMap& v, int trials, PlantVariation& var) {
+  var.wear = v.number("wear", 0.0, Range::half_open(0, 1));
+  if (trials > 1 && 1.0 - var.wear * (trials - 1) <= 0.0) {
+    v.fail("wear", "drives the gain to zero or below by trial " + std::to_string(trials - 1) +
+                       " (1 - wear * i must stay > 0)");
   }
+  var.pole_amplitude = v.number("pole_amplitude", 0.0, Range::half_open(0, 1));
+  var.pole_period = v.number("pole_period", 0.0, Range::non_negative());
+  if (var.pole_amplitude > 0.0 && var.pole_period <= 0.0) {
+    v.fail("pole_period", "must be > 0 when pole_amplitude is set");
+  }
+  var.drift = v.number("drift", 0.0);
+  if (auto rw = v.map("random_walk")) {
+    var.rw_a = rw->number("a", 0.0, Range::non_negative());
+    var.rw_b = rw->number("b", 0.0, Range::non_negative());
+    var.rw_offset = rw->number("offset", 0.0, Range::non_negative());
+    rw->finish();
+  }
+  v.finish();
+}
+
+// The controller's nominal model: the model section, or the plant's own transfer function.
+ArxModel read_nominal(YamlMap& a, const AxisPlantConfig& plant) {
+  int na = 1;
+  int nb = 1;
+  TransferFunction model_tf = plant.tf;
+  double model_offset = 0.0;
+  YamlMap* where = &a;
+  std::optional<YamlMap> m = a.map("model");
+  if (m) {
+    where = &*m;
+    na = static_cast<int>(m->integer("na", plant.tf.order(), 1, kMaxNa));
+    nb = static_cast<int>(m->integer("nb", plant.tf.order(), 1, kMaxNb));
+    if (m->has("numerator") || m->has("denominator")) model_tf = read_tf(*m, "model");
+    model_offset = m->number("offset", 0.0);
+  } else {
+    na = nb = plant.tf.order();
+    if (na > kMaxNa)
+      a.fail("plant", "order above " + std::to_string(kMaxNa) + " needs a model section");
+  }
+  ArxModel nominal;
+  try {
+    nominal = ArxModel::from_transfer_function(model_tf, model_offset, na, nb);
+  } catch (const std::invalid_argument& e) {
+    where->fail(m ? "na" : "plant", e.what());
+  }
+  if (!nominal.is_stable())
+    where->fail(m ? "denominator" : "plant", "the nominal model is unstable");
+  if (m) m->finish();
+  return nominal;
+}
+
+AxisScenario read_axis(YamlMap& a, int index, int trials, const WithinTrialConfig& wt) {
+  AxisScenario ax;
+  ax.within_trial = wt;
+  if (auto w = a.map("within_trial")) read_within_trial(*w, ax.within_trial);
+  ax.plant = paper_axis(index % 2, false);
+  ax.plant.name = a.string("name", index == 0   ? "X"
+                                   : index == 1 ? "Y"
+                                                : "A" + std::to_string(index));
+  read_plant(a, index, ax.plant);
+  if (auto v = a.map("variation")) read_variation(*v, trials, ax.plant.variation);
   if (auto n = a.map("noise")) {
     auto& noise = ax.plant.noise;
     noise.process_std = n->number("process_std", noise.process_std, Range::non_negative());
@@ -149,31 +139,7 @@ AxisScenario read_axis(YamlMap& a, int index, int trials) {
     noise.encoder_step = n->number("encoder_step", noise.encoder_step, Range::non_negative());
     n->finish();
   }
-  int na = 1;
-  int nb = 1;
-  TransferFunction model_tf = ax.plant.tf;
-  double model_offset = 0.0;
-  YamlMap* where = &a;
-  std::optional<YamlMap> m = a.map("model");
-  if (m) {
-    where = &*m;
-    na = static_cast<int>(m->integer("na", ax.plant.tf.order(), 1, kMaxNa));
-    nb = static_cast<int>(m->integer("nb", ax.plant.tf.order(), 1, kMaxNb));
-    if (m->has("numerator") || m->has("denominator")) model_tf = read_tf(*m, "model");
-    model_offset = m->number("offset", 0.0);
-  } else {
-    na = nb = ax.plant.tf.order();
-    if (na > kMaxNa)
-      a.fail("plant", "order above " + std::to_string(kMaxNa) + " needs a model section");
-  }
-  try {
-    ax.nominal = ArxModel::from_transfer_function(model_tf, model_offset, na, nb);
-  } catch (const std::invalid_argument& e) {
-    where->fail(m ? "na" : "plant", e.what());
-  }
-  if (!ax.nominal.is_stable())
-    where->fail(m ? "denominator" : "plant", "the nominal model is unstable");
-  if (m) m->finish();
+  ax.nominal = read_nominal(a, ax.plant);
   if (auto pid = a.map("pid")) {
     ax.pid.kp = pid->number("kp", 0.0);
     ax.pid.ki = pid->number("ki", 0.0);
@@ -213,6 +179,7 @@ Scenario load_scenario(const std::string& path) {
                          : ErrorSource::measured;
     s.min_update_fraction =
         l->number("min_update_fraction", s.min_update_fraction, Range::closed(0, 1));
+    if (auto w = l->map("within_trial")) read_within_trial(*w, s.within_trial);
     l->finish();
   }
   if (auto f = root.map("filter")) read_filter(*f, s.filter);
@@ -223,7 +190,7 @@ Scenario load_scenario(const std::string& path) {
   auto axes = root.list("axes");
   if (axes.empty()) root.fail("axes", "missing (expected a list of at least one axis)");
   for (std::size_t j = 0; j < axes.size(); ++j) {
-    s.axes.push_back(read_axis(axes[j], static_cast<int>(j), s.trials));
+    s.axes.push_back(read_axis(axes[j], static_cast<int>(j), s.trials, s.within_trial));
   }
   for (std::size_t j = 0; j < s.axes.size(); ++j) {
     for (std::size_t l = 0; l < j; ++l) {

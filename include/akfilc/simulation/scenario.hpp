@@ -9,12 +9,15 @@
 #include <string>
 #include <vector>
 
+#include <akfilc/config/settings_blocks.hpp>
 #include <akfilc/estimation/parameter_filter.hpp>
 #include <akfilc/estimation/predictor.hpp>
 #include <akfilc/estimation/state_filter.hpp>
 #include <akfilc/learning/diagnostics.hpp>
+#include <akfilc/learning/error_source.hpp>
 #include <akfilc/learning/pid.hpp>
 #include <akfilc/learning/solver.hpp>
+#include <akfilc/learning/trial_learning.hpp>
 #include <akfilc/lifted/arx_model.hpp>
 #include <akfilc/plant/plant.hpp>
 #include <akfilc/reference/reference.hpp>
@@ -25,9 +28,8 @@ struct AxisScenario {
   AxisPlantConfig plant;
   ArxModel nominal;  ///< the controller's model (defaults to the plant's nominal)
   PidGains pid;
+  WithinTrialConfig within_trial;  ///< learning.within_trial, or the axis's own
 };
-
-enum class ErrorSource { measured, filtered };
 
 struct Scenario {
   std::string name = "paper";
@@ -46,6 +48,7 @@ struct Scenario {
   StateFilterConfig state_filter;
   PredictorConfig predictor;
   DivergenceConfig divergence;
+  WithinTrialConfig within_trial;  ///< learning.within_trial (each axis may override it)
   /// An estimate is used only from trials where the filter updated on this fraction of samples.
   double min_update_fraction = 0.25;
 
@@ -58,14 +61,5 @@ Scenario builtin_scenario(const std::string& name);
 
 /// Loads and validates a scenario file. Throws ConfigError (and ReferenceError for a bad CSV).
 Scenario load_scenario(const std::string& path);
-
-class YamlMap;
-/// The settings blocks that scenario files and the daemon's configuration share (`filter`,
-/// `state_filter`, `predictor` / `predictor_settings`, `divergence`): each reads its keys into
-/// the struct, range-checked, and rejects unknown ones.
-void read_filter(YamlMap& block, ParameterFilterConfig& out);
-void read_state_filter(YamlMap& block, StateFilterConfig& out);
-void read_predictor_settings(YamlMap& block, PredictorConfig& out);
-void read_divergence(YamlMap& block, DivergenceConfig& out);
 
 }  // namespace akfilc

@@ -14,11 +14,16 @@
 //   - Per SYNC: apply the drive command received since the previous SYNC for one sample of the
 //     plant (the first SYNC after homing applies none and reports y(0)), sample the position,
 //     send TPDO1. So SYNC #k of a trial reports y(k): the trial is the lifted system of the spec.
-//   - Heartbeat producer at the configured period.
+//   - Heartbeat producer at the configured period, or at what the master wrote to 0x1017.
+//   - SDO server over the node's object dictionary (drive_sim_od.hpp): identity 0x1018, PDO
+//     communication and mapping parameters (the PDOs go out only while valid and mapped as the
+//     codec's layout), 0x1006, 0x1017, 0x6060/0x6061, 0x60C2; the drive command is applied only
+//     in modes of operation -1.
 // Fault injection: drop a fraction of the frames it sends, delay TPDO1 by whole SYNC periods,
 // stop the heartbeat after a time, raise an EMCY (and Fault) at a given trial and sample, send
 // glitched positions (an INT32 extreme or any value, or an impossible jump from the true position),
-// lose every node's samples for a burst of SYNCs, go silent after a time.
+// lose every node's samples for a burst of SYNCs, go silent after a time, SDO faults (no answer,
+// an abort, a wrong value read back) per object.
 
 #include <atomic>
 #include <cstdint>
@@ -30,63 +35,12 @@
 #include <akfilc/can/bus.hpp>
 #include <akfilc/can/canopen.hpp>
 #include <akfilc/can/cia402.hpp>
+#include <akfilc/drive/can_master.hpp>
 #include <akfilc/plant/plant.hpp>
+#include <akfilc/simulation/drive_sim_config.hpp>
+#include <akfilc/simulation/drive_sim_od.hpp>
 
 namespace akfilc::drive {
-
-inline constexpr std::uint16_t kControlwordHome = 1U << 4;   ///< rising edge: home, next trial
-inline constexpr std::uint16_t kStatuswordHomed = 1U << 12;  ///< the axis is homed for a trial
-
-struct DriveAxisConfig {
-  std::string name = "X";
-  unsigned node = 1;
-  int plant_index = 0;          ///< the axis's index in the scenario (its noise stream)
-  double position_step = 1e-6;  ///< metres per encoder count (0x6064)
-  double command_step = 1e-5;   ///< drive-command units per count (0x2000)
-  AxisPlantConfig plant;
-};
-
-struct DriveFaults {
-  double drop_fraction = 0.0;         ///< of the frames the drives send
-  int delay_syncs = 0;                ///< TPDO1 sent this many SYNCs late
-  double heartbeat_stop_after = 0.0;  ///< s after start; 0: never
-  int emcy_trial = -1;                ///< trial in which to raise an EMCY; -1: never
-  int emcy_sample = 100;
-  unsigned emcy_node = 0;            ///< 0: the first axis
-  std::uint16_t emcy_code = 0x7305;  ///< incremental sensor 1 fault
-  int glitch_trial = -1;             ///< trial with a glitched position; -1: never
-  int glitch_sample = 50;
-  unsigned glitch_node = 0;  ///< 0: the first axis
-  std::int32_t glitch_value = 2147483647;
-  double silent_after = 0.0;  ///< s after start: send nothing more; 0: never
-  /// More glitched positions (akf-ilc-drive-sim --glitch, --glitch-jump), besides the one above.
-  struct Glitch {
-    int trial = 0;
-    int sample = 0;
-    unsigned node = 0;  ///< 0: the first axis
-    /// false: send `value` counts instead of the position; true: send the position plus
-    /// `value` counts (saturated to INT32), an impossible jump that is no encoder extreme.
-    bool jump = false;
-    std::int32_t value = 0;
-  };
-  std::vector<Glitch> glitches;
-  /// Bursts of lost samples (--lose): no node sends TPDO1 for `count` SYNCs from y(sample) of
-  /// `trial` on (as when the bus or the drives stall), counted in frames_dropped.
-  struct Loss {
-    int trial = 0;
-    int sample = 0;
-    int count = 1;
-  };
-  std::vector<Loss> losses;
-};
-
-struct DriveSimConfig {
-  std::vector<DriveAxisConfig> axes;
-  std::uint64_t seed = 1;
-  double heartbeat_period = 0.1;  ///< s
-  int first_trial = 0;
-  DriveFaults faults;
-};
 
 struct DriveSimStats {
   std::uint64_t syncs = 0;
@@ -106,7 +60,7 @@ class DriveSimulator {
   void on_frame(const can::Frame& frame, can::Bus& bus, double now);
   /// Time-driven work (heartbeats); call at next_deadline() at the latest.
   void on_time(can::Bus& bus, double now);
-  double next_deadline() const { return next_heartbeat_; }
+  double next_deadline() const;
 
   /// Runs until `stop` is set: poll on the bus descriptor, frames and heartbeats.
   void run(can::Bus& bus, const std::atomic<bool>& stop);
@@ -116,11 +70,13 @@ class DriveSimulator {
   int trial(std::size_t axis) const { return nodes_[axis].trial; }
   can::cia402::State state(std::size_t axis) const { return nodes_[axis].sm.state(); }
   can::canopen::NmtState nmt(std::size_t axis) const { return nodes_[axis].nmt; }
+  /// The node's object dictionary as it stands (what the master configured).
+  const ObjectDictionary& dictionary(std::size_t axis) const { return nodes_[axis].od; }
 
  private:
   struct Node {
-    Node(const DriveAxisConfig& c, std::uint64_t seed)
-        : cfg(c), plant(c.plant, seed, c.plant_index) {}
+    Node(const DriveAxisConfig& c, std::uint64_t seed, const DriveSimConfig& all)
+        : cfg(c), plant(c.plant, seed, c.plant_index), sdo(c.node, all.faults.sdo) {}
     DriveAxisConfig cfg;
     AxisPlant plant;
     can::cia402::DriveStateMachine sm;
@@ -134,17 +90,24 @@ class DriveSimulator {
     std::int32_t position = 0;
     bool emcy_sent = false;
     std::deque<can::Frame> delayed;
+    ObjectDictionary od;
+    SdoServer sdo;
+    double next_heartbeat = 0.0;
   };
 
   void send(can::Bus& bus, const can::Frame& frame, double now);
   void on_sync(can::Bus& bus, double now, std::uint8_t counter);
   void reboot(Node& n, can::Bus& bus, double now);
+  void on_nmt(const can::canopen::Nmt& nmt, can::Bus& bus, double now);
+  void on_rpdo(const can::canopen::Rpdo1& pdo);
+  void on_sdo(const can::canopen::Sdo& sdo, can::Bus& bus, double now);
+  void send_tpdo(Node& n, can::Bus& bus, double now, std::int32_t reported, std::uint8_t counter);
+  double heartbeat_period(const Node& n) const;
   std::int32_t to_counts(const Node& n, double metres) const;
 
   DriveSimConfig cfg_;
   std::vector<Node> nodes_;
   double start_ = -1.0;
-  double next_heartbeat_ = 0.0;
   std::mt19937_64 drop_rng_;
   DriveSimStats stats_;
 };
@@ -157,5 +120,19 @@ struct DriveSimFile {
   DriveSimConfig config;
 };
 DriveSimFile load_drive_sim_config(const std::string& path);
+
+}  // namespace akfilc::drive
+
+namespace akfilc {
+class YamlMap;
+}
+
+namespace akfilc::drive {
+
+/// The `identity` map (vendor_id, product_code, revision, serial_base) and the `sdo` list of a
+/// faults map ({kind: no_answer | abort | wrong_value, node, index, subindex, value}), shared by
+/// config/drive-sim.yaml and the daemon's simulated bus.
+DriveIdentity read_identity(YamlMap& m);
+std::vector<DriveFaults::Sdo> read_sdo_faults(YamlMap& faults);
 
 }  // namespace akfilc::drive

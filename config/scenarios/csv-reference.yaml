@@ -1,0 +1,49 @@
+# The paper's axes and variation on a reference that is not the paper's: point-to-point moves
+# from move-500.csv, N = 500 samples (5 s) (docs/experiment.md).
+name: csv-reference
+trials: 50
+seed: 1
+trial:
+  samples: 500
+  period: 0.01
+  reference: move-500.csv
+learning:
+  q: 1000
+  rho: 1.0e-3
+  solver: riccati
+  error_source: measured
+axes:
+  - name: X
+    plant:
+      numerator: [0.000691]   # the paper's Gx
+      denominator: [1, -0.9324]
+      offset: 0.0
+      x0: 0.0
+    variation:
+      wear: 0.01
+      pole_amplitude: 0.01
+      pole_period: 50
+      drift: 5.0e-5
+    noise:
+      process_std: 2.0e-6
+      measurement_std: 5.0e-6
+      encoder_step: 1.0e-6
+    model: {na: 1, nb: 1}
+    pid: {kp: 150, ki: 300, kd: 0}
+  - name: Y
+    plant:
+      numerator: [0.000980]   # the paper's Gy
+      denominator: [1, -0.9608]
+      offset: 0.0
+      x0: 0.02
+    variation:
+      wear: 0.01
+      pole_amplitude: 0.01
+      pole_period: 50
+      drift: 5.0e-5
+    noise:
+      process_std: 2.0e-6
+      measurement_std: 5.0e-6
+      encoder_step: 1.0e-6
+    model: {na: 1, nb: 1}
+    pid: {kp: 120, ki: 200, kd: 0}

@@ -1,0 +1,101 @@
+#pragma once
+// Commissioning one drive by SDO at bring-up (docs/can-protocol.md, "Commissioning"): a plan of
+// reads and writes built from the configuration before the loop starts, run by one SdoClient per
+// node, one transfer at a time, each write read back. Every failure (no answer, abort, a value
+// read back that differs) stops it with a SdoFailure that names node, object and values. The
+// run needs no allocation: the loop thread drives it, and nothing is sent to move the drive.
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include <akfilc/can/canopen.hpp>
+#include <akfilc/drive/sdo_client.hpp>
+#include <akfilc/drive/sdo_failure.hpp>
+
+namespace akfilc::drive {
+
+/// A value to write (docs/configuration.md, axes[].sdo), read back after.
+struct SdoWrite {
+  std::uint16_t index = 0;
+  std::uint8_t subindex = 0;
+  std::uint8_t size = 4;             ///< 1, 2 or 4 bytes
+  std::uint32_t value = 0;           ///< the bytes as an unsigned little-endian value
+  std::uint16_t data_type = 0x0007;  ///< CiA 306 DataType (0x0005 UNSIGNED8, ...): for the EDS
+};
+
+/// The identity 0x1018 the configuration expects; unset entries are read, not checked.
+struct ExpectedIdentity {
+  std::optional<std::uint32_t> vendor_id, product_code, revision, serial;
+};
+
+struct CommissioningStep {
+  enum class Op : std::uint8_t { read, write } op = Op::read;
+  std::uint16_t index = 0;
+  std::uint8_t subindex = 0;
+  std::uint8_t size = 4;
+  std::uint32_t value = 0;           ///< write: the value; read: the value expected
+  std::uint32_t mask = 0xFFFFFFFF;   ///< the bits compared; 0: nothing (a read for the record)
+  bool identity = false;             ///< an identity object checked against the configuration
+  std::uint16_t data_type = 0x0007;  ///< CiA 306 DataType the master reads or writes
+};
+
+/// What the master writes to one node (node id, cycle period [s], heartbeat producer time [s]):
+/// the PDO communication and mapping parameters of RPDO1/TPDO1 (synchronous), 0x1006, 0x60C2,
+/// 0x1017, the extra writes, then modes of operation 0x6060 (checked in 0x6061).
+struct CommissioningConfig {
+  unsigned node = 1;
+  double period = 0.01;
+  double heartbeat_producer = 0.1;
+  std::int8_t mode = can::canopen::kModeDriveCommand;
+  ExpectedIdentity identity;
+  std::vector<SdoWrite> writes;
+};
+std::vector<CommissioningStep> commissioning_plan(const CommissioningConfig& c);
+
+/// 0x60C2 for a period: value (1..255) and index (value 10^index s), the coarsest index that
+/// gives the period exactly: 0.01 s -> 1, -2; 0.0025 s -> 25, -4.
+void interpolation_period(double period, std::uint8_t& value, std::int8_t& index) noexcept;
+
+class Commissioning {
+ public:
+  enum class Status : std::uint8_t { pending, done, failed };
+
+  Commissioning() = default;
+  Commissioning(std::uint8_t node, std::vector<CommissioningStep> plan, SdoTiming timing);
+
+  /// From the first step (again, after the node rebooted).
+  void begin(double now) noexcept;
+  /// A frame from the node's SDO server: the next frame to send, if any.
+  std::optional<can::Frame> on_response(const can::canopen::Sdo& s, double now) noexcept;
+  /// Time passes: the first request, a retry, or the timeout abort.
+  std::optional<can::Frame> on_time(double now) noexcept;
+  /// The bring-up ran out of time: fail with the transfer in progress.
+  void give_up() noexcept;
+
+  Status status() const noexcept { return status_; }
+  const SdoFailure& failure() const noexcept { return failure_; }
+  std::size_t steps() const noexcept { return plan_.size(); }
+  std::size_t steps_done() const noexcept { return at_; }
+  /// The identity read (0x1018:01..04), valid once done.
+  const std::array<std::uint32_t, 4>& identity() const noexcept { return identity_; }
+
+ private:
+  std::optional<can::Frame> start_step(double now) noexcept;
+  std::optional<can::Frame> after_transfer(double now) noexcept;
+  void fail_from_client() noexcept;
+  SdoFailure base_failure() const noexcept;
+
+  std::uint8_t node_ = 1;
+  std::vector<CommissioningStep> plan_;
+  SdoClient client_;
+  Status status_ = Status::pending;
+  std::size_t at_ = 0;
+  bool reading_back_ = false;  ///< the write of step at_ is done; its read-back is in progress
+  bool started_ = false;
+  bool answered_ = false;  ///< the node has answered once since begin()
+  SdoFailure failure_;
+  std::array<std::uint32_t, 4> identity_{};
+};
+
+}  // namespace akfilc::drive

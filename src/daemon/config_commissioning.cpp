@@ -1,0 +1,128 @@
+// The commissioning keys of an axis: the identity 0x1018 expected of its drive and the
+// drive-specific SDO writes akf-ilcd makes at bring-up (docs/configuration.md, "Commissioning").
+
+#include <array>
+#include <filesystem>
+
+#include "config_sections.hpp"
+#include <akfilc/drive/eds.hpp>
+
+namespace akfilc::daemon::detail {
+
+namespace {
+
+struct SdoType {
+  const char* name;
+  const char* canopen;
+  std::uint8_t size;
+  long lo, hi;
+  std::uint16_t data_type;  // CiA 306
+};
+constexpr std::array<SdoType, 6> kSdoTypes = {{
+    {"u8", "UNSIGNED8", 1, 0, 0xFF, 0x0005},
+    {"i8", "INTEGER8", 1, -128, 127, 0x0002},
+    {"u16", "UNSIGNED16", 2, 0, 0xFFFF, 0x0006},
+    {"i16", "INTEGER16", 2, -32768, 32767, 0x0003},
+    {"u32", "UNSIGNED32", 4, 0, 0xFFFFFFFFL, 0x0007},
+    {"i32", "INTEGER32", 4, -2147483648L, 2147483647L, 0x0004},
+}};
+
+std::optional<std::uint32_t> optional_u32(YamlMap& m, const std::string& key) {
+  if (!m.has(key)) return std::nullopt;
+  return static_cast<std::uint32_t>(m.integer(key, 0, 0, 0xFFFFFFFFL));
+}
+
+drive::SdoWrite read_write(YamlMap& w) {
+  drive::SdoWrite out;
+  if (!w.has("index")) w.fail("index", "missing (expected the object's index, e.g. 0x6065)");
+  out.index = static_cast<std::uint16_t>(w.integer("index", 0, 0x1000, 0xFFFF));
+  out.subindex = static_cast<std::uint8_t>(w.integer("subindex", 0, 0, 0xFF));
+  std::vector<std::string> names;
+  for (const SdoType& t : kSdoTypes) {
+    names.emplace_back(t.name);
+    names.emplace_back(t.canopen);
+  }
+  if (!w.has("type")) w.fail("type", "missing (expected one of u8 i8 u16 i16 u32 i32)");
+  const std::string type = w.choice("type", "", names);
+  const SdoType* t = nullptr;
+  for (const SdoType& c : kSdoTypes) {
+    if (type == c.name || type == c.canopen) t = &c;
+  }
+  out.size = t->size;
+  out.data_type = t->data_type;
+  if (!w.has("value")) w.fail("value", "missing (expected the value to write)");
+  const long v = w.integer("value", 0, t->lo, t->hi);
+  out.value =
+      static_cast<std::uint32_t>(v) & (t->size == 4 ? 0xFFFFFFFFU : (1U << (8 * t->size)) - 1);
+  // The objects akf-ilcd configures itself: a second write would undo or fight its own.
+  if ((out.index >= 0x1400 && out.index < 0x1C00) || out.index == 0x1006 || out.index == 0x1017 ||
+      out.index == 0x1018 || out.index == 0x6060 || out.index == 0x60C2) {
+    w.fail("index",
+           "akf-ilcd configures this object itself at bring-up (docs/configuration.md, "
+           "\"Commissioning\"); it cannot be listed under sdo");
+  }
+  w.finish();
+  return out;
+}
+
+}  // namespace
+
+void read_axis_commissioning(YamlMap& a, AxisConfig& ax) {
+  if (auto id = a.map("identity")) {
+    ax.identity.vendor_id = optional_u32(*id, "vendor_id");
+    ax.identity.product_code = optional_u32(*id, "product_code");
+    ax.identity.revision = optional_u32(*id, "revision");
+    ax.identity.serial = optional_u32(*id, "serial");
+    id->finish();
+  }
+  for (YamlMap& w : a.list("sdo")) ax.sdo.push_back(read_write(w));
+  if (a.has("eds")) {
+    std::filesystem::path p(a.string("eds"));
+    if (p.is_relative()) p = std::filesystem::path(a.directory()) / p;
+    ax.eds = p.lexically_normal().string();
+    try {
+      (void)drive::Eds::load(ax.eds);  // its syntax now; its objects once the period is known
+    } catch (const drive::EdsError& e) {
+      a.fail("eds", e.what());
+    }
+  }
+}
+
+namespace {
+
+void check_identity(const drive::Eds& eds, const AxisConfig& ax, std::vector<std::string>& out) {
+  const auto& want = ax.identity;
+  const auto differ = [](const std::optional<std::uint32_t>& a,
+                         const std::optional<std::uint32_t>& b) { return a && b && *a != *b; };
+  if (differ(eds.vendor_id, want.vendor_id))
+    out.push_back("[DeviceInfo] VendorNumber differs from identity.vendor_id");
+  if (differ(eds.product_code, want.product_code))
+    out.push_back("[DeviceInfo] ProductNumber differs from identity.product_code");
+  if (differ(eds.revision, want.revision))
+    out.push_back("[DeviceInfo] RevisionNumber differs from identity.revision");
+}
+
+}  // namespace
+
+void check_eds(Reading& r, const DaemonConfig& c) {
+  for (std::size_t j = 0; j < c.axes.size() && j < r.axis_maps.size(); ++j) {
+    const AxisConfig& ax = c.axes[j];
+    if (ax.eds.empty()) continue;
+    const drive::Eds eds = drive::Eds::load(ax.eds);
+    drive::CommissioningConfig cc;
+    cc.node = ax.node;
+    cc.period = c.trial.period;
+    cc.heartbeat_producer = c.bus.heartbeat_period;
+    cc.identity = ax.identity;
+    cc.writes = ax.sdo;
+    std::vector<std::string> problems =
+        drive::check_against_eds(eds, drive::commissioning_plan(cc));
+    check_identity(eds, ax, problems);
+    if (problems.empty()) continue;
+    std::string what = ax.eds + ": ";
+    for (std::size_t k = 0; k < problems.size(); ++k) what += (k ? "; " : "") + problems[k];
+    r.axis_maps[j].fail("eds", what);
+  }
+}
+
+}  // namespace akfilc::daemon::detail

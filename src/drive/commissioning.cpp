@@ -1,0 +1,206 @@
+#include <cmath>
+
+#include <akfilc/drive/commissioning.hpp>
+
+namespace akfilc::drive {
+
+namespace co = can::canopen;
+using Op = CommissioningStep::Op;
+
+namespace {
+
+constexpr std::uint32_t kPdoInvalid = 1U << 31;  // COB-ID bit 31: the PDO is not valid
+constexpr std::uint32_t kPdoNoRtr = 1U << 30;    // COB-ID bit 30: a drive may set it on its own
+constexpr std::uint8_t kSynchronous = 1;         // transmission type: every SYNC
+// CiA 306 DataTypes.
+constexpr std::uint16_t kI8 = 0x0002, kU8 = 0x0005, kU16 = 0x0006, kU32 = 0x0007;
+
+std::uint32_t size_mask(std::uint8_t size) noexcept {
+  return size >= 4 ? 0xFFFFFFFFU : (1U << (8 * size)) - 1;
+}
+
+class Plan {
+ public:
+  void read(std::uint16_t index, std::uint8_t sub, std::uint16_t type, std::uint32_t expected,
+            std::uint32_t mask, bool identity = false) {
+    steps.push_back({Op::read, index, sub, size_of(type), expected, mask, identity, type});
+  }
+  void write(std::uint16_t index, std::uint8_t sub, std::uint16_t type, std::uint32_t value,
+             std::uint32_t mask = 0xFFFFFFFFU) {
+    steps.push_back({Op::write, index, sub, size_of(type), value, mask, false, type});
+  }
+  void write(const SdoWrite& w) {
+    steps.push_back(
+        {Op::write, w.index, w.subindex, w.size, w.value, 0xFFFFFFFFU, false, w.data_type});
+  }
+  static std::uint8_t size_of(std::uint16_t type) {
+    return type == kU32 ? 4 : type == kU16 ? 2 : 1;
+  }
+  // CiA 301 7.5.2.36/38: the PDO invalid, its mapping emptied, filled, counted, the PDO valid.
+  void pdo(std::uint16_t comm, std::uint32_t cob_id, std::initializer_list<std::uint32_t> entries) {
+    const auto map = static_cast<std::uint16_t>(comm + 0x200);
+    write(comm, 1, kU32, cob_id | kPdoInvalid, ~kPdoNoRtr);
+    write(comm, 2, kU8, kSynchronous);
+    write(map, 0, kU8, 0);
+    std::uint8_t k = 0;
+    for (std::uint32_t e : entries) write(map, ++k, kU32, e);
+    write(map, 0, kU8, k);
+    write(comm, 1, kU32, cob_id, ~kPdoNoRtr);
+  }
+  std::vector<CommissioningStep> steps;
+};
+
+}  // namespace
+
+void interpolation_period(double period, std::uint8_t& value, std::int8_t& index) noexcept {
+  value = 0;
+  index = 0;
+  for (int e = 0; e >= -6; --e) {
+    const double v = period / std::pow(10.0, e);
+    const double r = std::round(v);
+    if (r >= 1.0 && r <= 255.0 && std::abs(v - r) <= 1e-9 * r) {
+      value = static_cast<std::uint8_t>(r);
+      index = static_cast<std::int8_t>(e);
+      return;
+    }
+  }
+}
+
+std::vector<CommissioningStep> commissioning_plan(const CommissioningConfig& c) {
+  Plan p;
+  p.read(0x1000, 0, kU32, 0x0192, 0xFFFF);  // device type: the CiA 402 drive profile
+  const std::optional<std::uint32_t>* expected[] = {&c.identity.vendor_id, &c.identity.product_code,
+                                                    &c.identity.revision, &c.identity.serial};
+  for (std::uint8_t k = 1; k <= 4; ++k) {
+    const auto& e = *expected[k - 1];
+    p.read(0x1018, k, kU32, e.value_or(0), e ? 0xFFFFFFFFU : 0U, true);
+  }
+  p.pdo(0x1400, co::kRpdo1Base + c.node, {0x60400010, 0x20000020});
+  p.pdo(0x1800, co::kTpdo1Base + c.node, {0x60410010, 0x60640020, 0x20010008});
+  p.write(0x1006, 0, kU32, static_cast<std::uint32_t>(std::llround(c.period * 1e6)));
+  std::uint8_t value = 0;
+  std::int8_t index = 0;
+  interpolation_period(c.period, value, index);
+  p.write(0x60C2, 1, kU8, value);
+  p.write(0x60C2, 2, kI8, static_cast<std::uint8_t>(index));
+  p.write(0x1017, 0, kU16, static_cast<std::uint32_t>(std::llround(c.heartbeat_producer * 1e3)));
+  for (const SdoWrite& w : c.writes) p.write(w);
+  const auto mode = static_cast<std::uint8_t>(c.mode);
+  p.write(0x6060, 0, kI8, mode);
+  p.read(0x6061, 0, kI8, mode, 0xFF);  // the drive runs the mode written
+  return p.steps;
+}
+
+Commissioning::Commissioning(std::uint8_t node, std::vector<CommissioningStep> plan,
+                             SdoTiming timing)
+    : node_(node), plan_(std::move(plan)), client_(node, timing) {}
+
+void Commissioning::begin(double now) noexcept {
+  (void)now;
+  status_ = plan_.empty() ? Status::done : Status::pending;
+  at_ = 0;
+  reading_back_ = false;
+  started_ = false;
+  answered_ = false;
+  failure_ = {};
+  client_.reset();
+}
+
+std::optional<can::Frame> Commissioning::start_step(double now) noexcept {
+  const CommissioningStep& s = plan_[at_];
+  started_ = true;
+  if (s.op == Op::write && !reading_back_)
+    return client_.download_value(s.index, s.subindex, s.value, s.size, now);
+  return client_.upload(s.index, s.subindex, now);
+}
+
+SdoFailure Commissioning::base_failure() const noexcept {
+  const CommissioningStep& s = plan_[at_];
+  SdoFailure f;
+  f.node = node_;
+  f.index = s.index;
+  f.subindex = s.subindex;
+  f.writing = s.op == Op::write && !reading_back_;
+  f.attempts = static_cast<std::uint8_t>(client_.attempts());
+  return f;
+}
+
+void Commissioning::fail_from_client() noexcept {
+  failure_ = base_failure();
+  failure_.abort_code = client_.abort_code();
+  switch (client_.error()) {
+    case SdoError::timeout:
+      failure_.kind = SdoFailure::Kind::timeout;
+      break;
+    case SdoError::aborted:
+      failure_.kind = SdoFailure::Kind::aborted;
+      break;
+    case SdoError::protocol:
+    case SdoError::none:
+      failure_.kind = SdoFailure::Kind::protocol;
+      break;
+  }
+  status_ = Status::failed;
+}
+
+void Commissioning::give_up() noexcept {
+  if (status_ != Status::pending) return;
+  failure_ = base_failure();
+  failure_.kind = SdoFailure::Kind::timeout;
+  status_ = Status::failed;
+}
+
+std::optional<can::Frame> Commissioning::on_time(double now) noexcept {
+  if (status_ != Status::pending) return std::nullopt;
+  if (!started_) return start_step(now);
+  std::optional<can::Frame> out = client_.on_time(now);
+  if (client_.status() != SdoClient::Status::failed) return out;
+  // A node that has not answered yet may not have booted: ask again until the bring-up's own
+  // timeout. Once it has answered, the client's bounded retries decide.
+  if (!answered_) return start_step(now);
+  fail_from_client();
+  return out;
+}
+
+std::optional<can::Frame> Commissioning::on_response(const co::Sdo& s, double now) noexcept {
+  if (status_ != Status::pending || !started_ || s.node != node_ || s.to_server)
+    return std::nullopt;
+  answered_ = true;
+  std::optional<can::Frame> out = client_.on_response(s, now);
+  if (client_.status() == SdoClient::Status::failed) {
+    fail_from_client();
+    return out;
+  }
+  if (client_.status() == SdoClient::Status::done) return after_transfer(now);
+  return out;
+}
+
+std::optional<can::Frame> Commissioning::after_transfer(double now) noexcept {
+  const CommissioningStep& s = plan_[at_];
+  if (s.op == Op::write && !reading_back_) {
+    reading_back_ = true;  // every write is read back
+    return start_step(now);
+  }
+  const std::uint32_t mask = s.mask & size_mask(s.size);
+  const std::uint32_t v = client_.value();
+  if (((v ^ s.value) & mask) != 0) {
+    failure_ = base_failure();
+    failure_.kind = SdoFailure::Kind::mismatch;
+    failure_.expected = s.value;
+    failure_.actual = v;
+    failure_.mask = mask;
+    failure_.identity = s.identity;
+    status_ = Status::failed;
+    return std::nullopt;
+  }
+  if (s.index == 0x1018 && s.subindex >= 1 && s.subindex <= 4) identity_[s.subindex - 1] = v;
+  ++at_;
+  reading_back_ = false;
+  if (at_ == plan_.size()) {
+    status_ = Status::done;
+    return std::nullopt;
+  }
+  return start_step(now);
+}
+
+}  // namespace akfilc::drive

@@ -1,0 +1,291 @@
+// Commissioning by SDO at bring-up: the master against the simulated drives' object dictionary,
+// stepped in one thread on simulated time (no timing depends on the machine's load). What the
+// master configured is read from the drives' dictionaries; every failure is a commissioning
+// fault naming node, object and values, and nothing that moves a drive was sent before it.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "trial_harness.hpp"
+#include <akfilc/can/in_memory_bus.hpp>
+
+using namespace akfilc;
+using namespace akfilc::drive;
+namespace co = can::canopen;
+
+namespace {
+
+DriveSimConfig sim_config() {
+  return load_drive_sim_config(std::string(AKFILC_SOURCE_DIR) + "/config/drive-sim.yaml").config;
+}
+
+// Master and drives on one in-memory bus, advanced 10 ms per step; a spy records every frame.
+class Bench {
+ public:
+  explicit Bench(const DriveSimConfig& sim, MasterConfig m = {}, bool boot = true)
+      : bus_(4096),
+        master_ep_(bus_.connect()),
+        sim_ep_(bus_.connect()),
+        spy_(bus_.connect()),
+        sim_(sim),
+        master_(*master_ep_, fill(std::move(m), sim)) {
+    if (boot) sim_.boot(*sim_ep_, t_);
+    booted_ = boot;
+  }
+  static MasterConfig fill(MasterConfig m, const DriveSimConfig& sim) {
+    if (m.axes.empty()) m = test::master_config(sim, 0.5);
+    m.sdo = {0.05, 2};
+    return m;
+  }
+  /// Steps until the bring-up is done or failed; boots the drives at `boot_at` s if not yet.
+  CanMaster::BringUp bring_up(double timeout, double boot_at = 0.0) {
+    master_.begin_bring_up(t_, timeout);
+    for (int i = 0; i < 100000; ++i) {
+      if (!booted_ && t_ >= boot_at) {
+        sim_.boot(*sim_ep_, t_);
+        booted_ = true;
+      }
+      master_.poll(t_);
+      const CanMaster::BringUp r = master_.bring_up_step(t_);
+      if (r != CanMaster::BringUp::pending) return r;
+      can::Frame f;
+      while (booted_ && !sim_ep_->receive(f, std::chrono::nanoseconds(0)))
+        sim_.on_frame(f, *sim_ep_, t_);
+      if (booted_) sim_.on_time(*sim_ep_, t_);
+      t_ += 0.01;
+    }
+    return CanMaster::BringUp::pending;
+  }
+  std::vector<can::Frame> frames() {
+    can::Frame f;
+    while (!spy_->receive(f, std::chrono::nanoseconds(0))) frames_.push_back(f);
+    return frames_;
+  }
+  /// Frames that could move a drive: NMT start, RPDO1, SYNC.
+  std::size_t motion_frames() {
+    std::size_t n = 0;
+    for (const auto& f : frames()) {
+      const co::DecodeResult r = co::decode(f);
+      if (r.get<co::Sync>() || r.get<co::Rpdo1>()) ++n;
+      if (const auto* m = r.get<co::Nmt>(); m && m->command == co::NmtCommand::start) ++n;
+    }
+    return n;
+  }
+  CanMaster& master() { return master_; }
+  DriveSimulator& sim() { return sim_; }
+
+ private:
+  can::InMemoryBus bus_;
+  std::unique_ptr<can::InMemoryEndpoint> master_ep_, sim_ep_, spy_;
+  DriveSimulator sim_;
+  CanMaster master_;
+  double t_ = 100.0;
+  bool booted_ = false;
+  std::vector<can::Frame> frames_;
+};
+
+std::string why(CanMaster& m) {
+  return std::string(to_string(m.fault().fault)) + ": " + describe(m.fault().sdo);
+}
+
+TEST(Commissioning, ConfiguresEveryObjectBeforeAnythingMoves) {
+  DriveSimConfig sim = sim_config();
+  MasterConfig m = test::master_config(sim, 0.5);
+  m.period = 0.0025;
+  m.heartbeat_producer = 0.08;
+  m.axes[1].sdo = {{0x6065, 0, 4, 4321, 0x0007}, {0x6072, 0, 2, 800, 0x0006}};
+  m.axes[0].identity.vendor_id = sim.identity.vendor_id;
+  m.axes[0].identity.serial = sim.identity.serial_base + sim.axes[0].node;
+  Bench b(sim, m);
+  ASSERT_EQ(b.bring_up(10.0), CanMaster::BringUp::done) << why(b.master());
+  for (std::size_t j = 0; j < 2; ++j) {
+    const ObjectDictionary& od = b.sim().dictionary(j);
+    const unsigned node = sim.axes[j].node;
+    EXPECT_EQ(od.get(0x1006, 0), 2500) << "communication cycle period, us";
+    EXPECT_EQ(od.get(0x60C2, 1), 25);
+    EXPECT_EQ(od.get(0x60C2, 2), -4);
+    EXPECT_EQ(od.get(0x1017, 0), 80);
+    EXPECT_EQ(od.get(0x1400, 1), 0x200 + node);
+    EXPECT_EQ(od.get(0x1800, 1), 0x180 + node);
+    EXPECT_EQ(od.get(0x1400, 2), 1);
+    EXPECT_EQ(od.get(0x1800, 2), 1);
+    EXPECT_EQ(od.get(0x1A00, 0), 3);
+    EXPECT_EQ(od.get(0x1A00, 3), 0x20010008);
+    EXPECT_EQ(od.get(0x6061, 0), -1);
+    EXPECT_EQ(b.master().commissioning(j).identity()[0], sim.identity.vendor_id);
+    EXPECT_EQ(b.master().commissioning(j).identity()[3], sim.identity.serial_base + node);
+  }
+  EXPECT_EQ(b.sim().dictionary(1).get(0x6065, 0), 4321);
+  EXPECT_EQ(b.sim().dictionary(1).get(0x6072, 0), 800);
+  // Every SDO frame came before the first frame that could move a drive.
+  const auto frames = b.frames();
+  std::size_t last_sdo = 0, first_motion = frames.size();
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const co::DecodeResult r = co::decode(frames[i]);
+    ASSERT_TRUE(r.ok()) << can::to_string(frames[i]) << ": " << to_string(r.reason());
+    if (r.get<co::Sdo>()) last_sdo = i;
+    if ((r.get<co::Sync>() || r.get<co::Rpdo1>() || r.get<co::Nmt>()) &&
+        first_motion == frames.size())
+      first_motion = i;
+  }
+  EXPECT_LT(last_sdo, first_motion);
+  EXPECT_EQ(b.master().rejected_frames(), 0U);
+}
+
+struct FailureCase {
+  const char* name;
+  DriveFaults::Sdo fault;        // injected into the drives (kind, node, index, sub, value)
+  std::vector<SdoWrite> writes;  // extra writes for axis X
+  SdoFailure::Kind kind;
+  std::uint16_t index;
+  std::uint8_t subindex;
+  std::uint32_t abort_code;
+  const char* message;  // part of describe()
+};
+
+class CommissioningFails : public ::testing::TestWithParam<FailureCase> {};
+
+TEST_P(CommissioningFails, WithAFaultNamingNodeObjectAndValues) {
+  const FailureCase& c = GetParam();
+  DriveSimConfig sim = sim_config();
+  if (c.fault.index != 0) sim.faults.sdo.push_back(c.fault);
+  MasterConfig m = test::master_config(sim, 0.5);
+  m.axes[0].sdo = c.writes;
+  Bench b(sim, m);
+  ASSERT_EQ(b.bring_up(10.0), CanMaster::BringUp::failed);
+  const FaultReport& f = b.master().fault();
+  ASSERT_EQ(f.fault, MasterFault::commissioning) << to_string(f.fault);
+  EXPECT_EQ(f.axis, 0);
+  EXPECT_EQ(f.sdo.kind, c.kind);
+  EXPECT_EQ(f.sdo.node, sim.axes[0].node);
+  EXPECT_EQ(f.sdo.index, c.index);
+  EXPECT_EQ(f.sdo.subindex, c.subindex);
+  EXPECT_EQ(f.sdo.abort_code, c.abort_code);
+  const std::string text = describe(f.sdo);
+  EXPECT_NE(text.find("node 1: "), std::string::npos) << text;
+  EXPECT_NE(text.find(c.message), std::string::npos) << text;
+  EXPECT_EQ(b.motion_frames(), 0U) << "a frame that could move a drive was sent";
+}
+
+using K = DriveFaults::Sdo::Kind;
+INSTANTIATE_TEST_SUITE_P(
+    Sdo, CommissioningFails,
+    ::testing::Values(
+        FailureCase{"no_answer",
+                    {K::no_answer, 1, 0x1017, 0, 0},
+                    {},
+                    SdoFailure::Kind::timeout,
+                    0x1017,
+                    0,
+                    0x05040000,
+                    "no SDO answer writing 0x1017:00 (heartbeat producer time) (3 tries)"},
+        FailureCase{"abort",
+                    {K::abort, 1, 0x60C2, 1, 0x06090030},
+                    {},
+                    SdoFailure::Kind::aborted,
+                    0x60C2,
+                    1,
+                    0x06090030,
+                    "SDO abort 0x06090030 (invalid value for parameter) writing 0x60C2:01"},
+        FailureCase{"wrong_mapping_read_back",
+                    {K::wrong_value, 1, 0x1A00, 2, 0x60630020},
+                    {},
+                    SdoFailure::Kind::mismatch,
+                    0x1A00,
+                    2,
+                    0,
+                    "0x1A00:02 (TPDO1 mapping entry 2) read back 0x60630020, expected 0x60640020"},
+        FailureCase{"mode_not_taken",
+                    {K::wrong_value, 1, 0x6061, 0, 0},
+                    {},
+                    SdoFailure::Kind::mismatch,
+                    0x6061,
+                    0,
+                    0,
+                    "0x6061:00 (modes of operation display) read back 0x00000000, expected "
+                    "0x000000FF"},
+        FailureCase{"unknown_object",
+                    {},
+                    {{0x2FFF, 0, 4, 1, 0x0007}},
+                    SdoFailure::Kind::aborted,
+                    0x2FFF,
+                    0,
+                    0x06020000,
+                    "(object does not exist in the object dictionary) writing"},
+        FailureCase{"no_subindex",
+                    {},
+                    {{0x6065, 3, 4, 1, 0x0007}},
+                    SdoFailure::Kind::aborted,
+                    0x6065,
+                    3,
+                    0x06090011,
+                    "(sub-index does not exist)"},
+        FailureCase{"read_only",
+                    {},
+                    {{0x6041, 0, 2, 1, 0x0006}},
+                    SdoFailure::Kind::aborted,
+                    0x6041,
+                    0,
+                    0x06010002,
+                    "(attempt to write a read only object) writing 0x6041:00"},
+        FailureCase{"wrong_length",
+                    {},
+                    {{0x6065, 0, 1, 5, 0x0005}},
+                    SdoFailure::Kind::aborted,
+                    0x6065,
+                    0,
+                    0x06070013,
+                    "length of service parameter too low"},
+        FailureCase{"out_of_range",
+                    {},
+                    {{0x6072, 0, 2, 5000, 0x0006}},
+                    SdoFailure::Kind::aborted,
+                    0x6072,
+                    0,
+                    0x06090031,
+                    "(value of parameter written too high)"},
+        FailureCase{"device_type",
+                    {K::wrong_value, 1, 0x1000, 0, 0x00020191},
+                    {},
+                    SdoFailure::Kind::mismatch,
+                    0x1000,
+                    0,
+                    0,
+                    "0x1000:00 (device type) read back 0x00000191, expected 0x00000192"}),
+    [](const auto& p) { return std::string(p.param.name); });
+
+TEST(Commissioning, WrongIdentityIsRefusedWithBothValues) {
+  DriveSimConfig sim = sim_config();
+  sim.identity.product_code = 0x0403;
+  MasterConfig m = test::master_config(sim, 0.5);
+  m.axes[1].identity.product_code = 0x0402;
+  Bench b(sim, m);
+  ASSERT_EQ(b.bring_up(10.0), CanMaster::BringUp::failed);
+  EXPECT_EQ(b.master().fault().axis, 1);
+  EXPECT_EQ(describe(b.master().fault().sdo),
+            "node 2: 0x1018:02 (identity: product code) is 0x00000403, the configuration "
+            "expects 0x00000402");
+  EXPECT_EQ(b.motion_frames(), 0U);
+}
+
+TEST(Commissioning, ADriveThatBootsLateIsStillCommissioned) {
+  // The first request is repeated until the node answers (within the bring-up timeout), far
+  // beyond the 3 tries of 50 ms a transfer gets once the node has answered.
+  Bench b(sim_config(), {}, /*boot=*/false);
+  ASSERT_EQ(b.bring_up(10.0, 100.0 + 1.5), CanMaster::BringUp::done) << why(b.master());
+}
+
+TEST(Commissioning, ADriveThatNeverAnswersFailsAtTheBringUpTimeoutNamingTheObject) {
+  Bench b(sim_config(), {}, /*boot=*/false);
+  ASSERT_EQ(b.bring_up(2.0, 1e9), CanMaster::BringUp::failed);
+  EXPECT_EQ(b.master().fault().fault, MasterFault::commissioning);
+  EXPECT_EQ(b.master().fault().sdo.kind, SdoFailure::Kind::timeout);
+  EXPECT_NE(describe(b.master().fault().sdo).find("no SDO answer reading 0x1000:00 (device type)"),
+            std::string::npos)
+      << describe(b.master().fault().sdo);
+}
+
+}  // namespace
