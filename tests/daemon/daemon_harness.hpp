@@ -5,6 +5,7 @@
 // fault injection lost it, never because the machine was busy.
 
 #include <atomic>
+#include <chrono>
 #include <filesystem>
 #include <memory>
 #include <mutex>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "../support/lockstep_drives.hpp"
+#include <akfilc/can/canopen.hpp>
 #include <akfilc/can/in_memory_bus.hpp>
 #include <akfilc/daemon/config.hpp>
 #include <akfilc/daemon/controller.hpp>
@@ -53,12 +55,14 @@ class Harness {
         sim_ep_(bus_.connect()),
         spy_ep_(bus_.connect()) {
     restart_drives(cfg, static_cast<int>(restored != nullptr ? restored->next_trial : 0));
+    record_frames_ = record_frames;
     spy_thread_ = std::thread([this, record_frames] {
       can::Frame f;
       while (!stop_) {
         if (!spy_ep_->receive(f, std::chrono::milliseconds(20)) && record_frames) {
           std::lock_guard<std::mutex> lock(m_);
           frames_.push_back(f);
+          if (from_controller(f)) ++controller_frames_;
         }
       }
     });
@@ -118,9 +122,21 @@ class Harness {
     while (ctl_->pop_event(e)) events_.push_back(e);
   }
   const std::vector<daemon::Event>& events() const { return events_; }
+  /// Every frame on the bus so far: at least those the controller had sent when called (the
+  /// spy may still hold some in its queue when a test looks right after a state change).
   std::vector<can::Frame> frames() {
-    std::lock_guard<std::mutex> lock(m_);
-    return frames_;
+    const std::uint64_t sent = master_ep_->status().frames_sent;
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    for (;;) {
+      {
+        std::lock_guard<std::mutex> lock(m_);
+        // (A frame the spy's full queue dropped never arrives: then as far as it got.)
+        if (!record_frames_ || controller_frames_ >= sent || spy_ep_->status().rx_dropped > 0 ||
+            std::chrono::steady_clock::now() > give_up)
+          return frames_;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
   }
   const drive::DriveSimulator& sim() const { return *sim_; }
   /// SYNCs the live drives had not taken within kLockstepMaxWait (the sample is then missing).
@@ -139,8 +155,17 @@ class Harness {
   std::atomic<bool> stop_{false};
   bool stop_on_fault_ = true;
   std::thread spy_thread_;
+  // What the controller sends (the master's side of the protocol), as the spy decodes it.
+  static bool from_controller(const can::Frame& f) {
+    namespace co = can::canopen;
+    const co::DecodeResult r = co::decode(f);
+    const auto* sdo = r.get<co::Sdo>();
+    return r.get<co::Nmt>() || r.get<co::Sync>() || r.get<co::Rpdo1>() || (sdo && sdo->to_server);
+  }
   std::mutex m_;
   std::vector<can::Frame> frames_;
+  std::uint64_t controller_frames_ = 0;  // guarded by m_
+  bool record_frames_ = true;
   std::unique_ptr<daemon::Controller> ctl_;
   std::vector<daemon::TrialReport> reports_;
   std::vector<daemon::Event> events_;
