@@ -10,15 +10,15 @@ state_dir: /var/lib/akf-ilc        # learned state (absolute: systemd's working 
 axes:
   - name: X
     node: MEASURE the X drive's node id, as set on the drive (1..127, unique on the bus)
-    position_step: MEASURE metres per count of 0x6064 (screw pitch / encoder counts per rev)
-    command_step: MEASURE plant-input units per count of 0x2000 (the drive's manual)
-    u_max: MEASURE the input clamp; start well below what the axis can take (e.g. 200), raise later
+    mode: csp                      # cyclic synchronous position: u is the target position 0x607A
+    position_step: MEASURE metres per count of 0x6064 and 0x607A (screw pitch / counts per rev)
+    u_max: MEASURE the set-point clamp in metres (|u|); the axis's travel from x0 at most
     following_error_max: MEASURE metres of following error before a quick stop (a few mm at first)
     max_step: 0.01                 # m per sample: above the reference's fastest step (6.3 mm on X)
     x0: MEASURE the homed position in metres; the reference must start there (the paper's 0.0)
-    model:                         # identify the axis (step or PRBS test at trial.period)
-      # y(k+1) = a y(k) + b u(k): numerator [b], denominator [1, -a]; stable (|a| < 1). The
-      # paper's X axis was [0.000691] and [1, -0.9324].
+    model:                         # identify the axis in csp (set-point steps at trial.period)
+      # y(k+1) = a y(k) + b u(k), u the target position: numerator [b], denominator [1, -a];
+      # stable (|a| < 1); a servo loop with integral action has b / (1 - a) close to 1.
       numerator: MEASURE the identified numerator [b] (a list)
       denominator: MEASURE the identified denominator [1, -a] (a list)
       na: 1                        # raise to 2 or 3 only if a first-order fit is poor
@@ -26,13 +26,13 @@ axes:
       offset: 0.0                  # sensor offset [m], if known
   - name: Y
     node: MEASURE the Y drive's node id, as set on the drive (1..127, unique on the bus)
-    position_step: MEASURE metres per count of 0x6064
-    command_step: MEASURE plant-input units per count of 0x2000
-    u_max: MEASURE the input clamp (e.g. 200 at first)
+    mode: csp
+    position_step: MEASURE metres per count of 0x6064 and 0x607A
+    u_max: MEASURE the set-point clamp in metres (|u|)
     following_error_max: MEASURE metres of following error before a quick stop
     max_step: 0.01
     x0: MEASURE the homed position in metres (the paper reference's Y starts at 0.02)
-    model:                         # the paper's Y axis: [0.000980] and [1, -0.9608]
+    model:                         # as X's
       numerator: MEASURE the identified numerator [b] (a list)
       denominator: MEASURE the identified denominator [1, -a] (a list)
       na: 1

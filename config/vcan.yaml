@@ -10,6 +10,7 @@ state_dir: out/state-vcan          # learned state; relative to the current dire
 axes:
   - name: X
     node: 1                        # = drive-sim.yaml axes[0].node
+    mode: raw                      # the paper's plant takes the drive command 0x2000 (not csp)
     position_step: 1.0e-6          # m per count, = drive-sim.yaml
     command_step: 1.0e-5           # command units per count, = drive-sim.yaml
     u_max: 1000                    # |u| clamp (command units)
@@ -26,6 +27,7 @@ axes:
       offset: 0.0
   - name: Y
     node: 2
+    mode: raw
     position_step: 1.0e-6
     command_step: 1.0e-5
     u_max: 1000

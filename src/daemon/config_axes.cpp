@@ -94,6 +94,38 @@ void read_node(YamlMap& a, AxisConfig& ax, AxisReading&) {
   ax.node = static_cast<unsigned>(a.integer("node", 0, 1, 127));
 }
 
+// csp by default on real drives (CiA 402's cyclic synchronous position: the drive's own servo
+// loop takes the learned set-point); raw on the in-process drives, whose scenario plants take the
+// raw input as the paper's do. Velocity and torque set-points are refused with the reason.
+void read_mode(YamlMap& a, AxisConfig& ax, AxisReading& r) {
+  const std::string fallback = r.scenario ? "raw" : "csp";
+  if (a.has("mode") && (a.string("mode") == "csv" || a.string("mode") == "cst")) {
+    a.fail("mode", "'" + a.string("mode") +
+                       "' is not offered: the learned input is a position set-point (csp) or the "
+                       "plant's raw input (raw); see docs/can-protocol.md, \"Modes of operation\"");
+  }
+  ax.mode = a.choice("mode", fallback, {"csp", "raw"}) == "csp" ? DriveMode::csp : DriveMode::raw;
+}
+
+// In csp the target position 0x607A is in the drive's position units, those of 0x6064.
+void read_command_step(YamlMap& a, AxisConfig& ax, AxisReading&) {
+  if (ax.mode != DriveMode::csp) {
+    ax.command_step = a.number("command_step", ax.command_step, Range{0, 1e6, true, false});
+    return;
+  }
+  ax.command_step = a.number("command_step", ax.position_step, Range{0, 1e6, true, false});
+  if (ax.command_step != ax.position_step) {
+    a.fail("command_step", "is " + format(ax.command_step) + "; in csp the target position " +
+                               "0x607A is in the drive's position units, so it must equal " +
+                               "position_step (" + format(ax.position_step) + ") or be left out");
+  }
+}
+
+void hash_mode(Canonical& s, const AxisConfig& ax) {
+  // Absent for raw, so that state learned before the key existed stays loadable.
+  if (ax.mode != DriveMode::raw) s.text("mode", std::string(to_string(ax.mode)));
+}
+
 // The homed position: the scenario's plant's, with the simulated backend. One homed position,
 // not two: the simulated drive homes its plant to the scenario's x0, so an axis x0 that
 // differed would make the controller's free response d wrong.
@@ -149,15 +181,13 @@ using AxisField = SectionField<AxisConfig, AxisReading>;
 const AxisField kAxisFields[] = {
     {"name", read_name, [](Canonical& s, const AxisConfig& ax) { s.text("name", ax.name); }},
     {"node", read_node, [](Canonical& s, const AxisConfig& ax) { s.integer("node", ax.node); }},
+    {"mode", read_mode, hash_mode},
     {"position_step",
      [](YamlMap& a, AxisConfig& ax, AxisReading&) {
        ax.position_step = a.number("position_step", ax.position_step, Range{0, 1, true, false});
      },
      [](Canonical& s, const AxisConfig& ax) { s.number("position_step", ax.position_step); }},
-    {"command_step",
-     [](YamlMap& a, AxisConfig& ax, AxisReading&) {
-       ax.command_step = a.number("command_step", ax.command_step, Range{0, 1e6, true, false});
-     },
+    {"command_step", read_command_step,
      [](Canonical& s, const AxisConfig& ax) { s.number("command_step", ax.command_step); }},
     {"u_max",
      [](YamlMap& a, AxisConfig& ax, AxisReading&) {
@@ -277,3 +307,9 @@ void hash_axes(Canonical& s, const std::vector<AxisConfig>& axes) {
 }
 
 }  // namespace akfilc::daemon::detail
+
+namespace akfilc::daemon {
+std::string_view to_string(DriveMode m) noexcept {
+  return m == DriveMode::csp ? "csp" : "raw";
+}
+}  // namespace akfilc::daemon

@@ -115,6 +115,7 @@ void check_eds(Reading& r, const DaemonConfig& c) {
     cc.heartbeat_producer = c.bus.heartbeat_period;
     cc.identity = ax.identity;
     cc.writes = ax.sdo;
+    cc.mode = static_cast<std::int8_t>(ax.mode);
     std::vector<std::string> problems =
         drive::check_against_eds(eds, drive::commissioning_plan(cc));
     check_identity(eds, ax, problems);

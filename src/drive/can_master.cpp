@@ -51,6 +51,7 @@ CanMaster::CanMaster(can::Bus& bus, MasterConfig config)
     c.heartbeat_producer = config_.heartbeat_producer;
     c.identity = a.identity;
     c.writes = a.sdo;
+    c.mode = a.mode;
     commission_[j] =
         Commissioning(static_cast<std::uint8_t>(a.node), commissioning_plan(c), config_.sdo);
   }

@@ -75,7 +75,7 @@ std::vector<CommissioningStep> commissioning_plan(const CommissioningConfig& c) 
     const auto& e = *expected[k - 1];
     p.read(0x1018, k, kU32, e.value_or(0), e ? 0xFFFFFFFFU : 0U, true);
   }
-  p.pdo(0x1400, co::kRpdo1Base + c.node, {0x60400010, 0x20000020});
+  p.pdo(0x1400, co::kRpdo1Base + c.node, {0x60400010, co::command_mapping(c.mode)});
   p.pdo(0x1800, co::kTpdo1Base + c.node, {0x60410010, 0x60640020, 0x20010008});
   p.write(0x1006, 0, kU32, static_cast<std::uint32_t>(std::llround(c.period * 1e6)));
   std::uint8_t value = 0;

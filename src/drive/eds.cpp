@@ -101,6 +101,9 @@ struct EdsReader {
     o.access = lower(access->second);
     number(section, keys, "lowlimit", o.low);
     number(section, keys, "highlimit", o.high);
+    std::optional<std::int64_t> mappable;
+    number(section, keys, "pdomapping", mappable);
+    o.pdo_mapping = mappable.value_or(0) != 0;
     eds.objects_[(static_cast<std::uint32_t>(index) << 8) | sub] = o;
   }
 };
@@ -172,6 +175,27 @@ std::int64_t typed(std::uint32_t v, std::uint16_t type) {
   }
 }
 
+// A mapping entry written to 0x1600-0x17FF or 0x1A00-0x1BFF (CiA 301 7.5.2.36: index << 16 |
+// subindex << 8 | length in bits): the object it maps, as the EDS has it.
+void check_mapped(const Eds& eds, const CommissioningStep& s, std::vector<std::string>& out) {
+  const bool mapping =
+      (s.index >= 0x1600 && s.index < 0x1800) || (s.index >= 0x1A00 && s.index < 0x1C00);
+  if (!mapping || s.subindex == 0 || s.op != CommissioningStep::Op::write || s.value == 0) return;
+  const auto index = static_cast<std::uint16_t>(s.value >> 16);
+  const auto sub = static_cast<std::uint8_t>(s.value >> 8);
+  const unsigned bits = s.value & 0xFFU;
+  const std::string what = object_label(s.index, s.subindex) + " maps " + object_label(index, sub);
+  const EdsObject* o = eds.find(index, sub);
+  if (o == nullptr) {
+    out.push_back(what + ", which is not in the EDS");
+  } else if (!o->pdo_mapping) {
+    out.push_back(what + ", which the EDS does not allow in a PDO (PDOMapping=0)");
+  } else if (eds_type_size(o->data_type) * 8 != bits) {
+    out.push_back(what + " with " + std::to_string(bits) + " bits; its DataType is " +
+                  eds_type_name(o->data_type));
+  }
+}
+
 }  // namespace
 
 std::vector<std::string> check_against_eds(const Eds& eds,
@@ -184,6 +208,7 @@ std::vector<std::string> check_against_eds(const Eds& eds,
         (static_cast<std::uint32_t>(s.index) << 8) | s.subindex | (write ? 0x80000000U : 0U);
     if (std::find(seen.begin(), seen.end(), key) != seen.end()) continue;
     seen.push_back(key);
+    check_mapped(eds, s, out);
     const std::string what = object_label(s.index, s.subindex);
     const EdsObject* o = eds.find(s.index, s.subindex);
     const char* verb = write ? "akf-ilcd writes it" : "akf-ilcd reads it";

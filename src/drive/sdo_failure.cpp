@@ -58,6 +58,8 @@ std::string object_name(std::uint16_t index, std::uint8_t sub) {
       return "modes of operation display";
     case 0x6064:
       return "position actual value";
+    case 0x607A:
+      return "target position";
     case 0x60C2:
       return sub == 1 ? "interpolation time period value" : "interpolation time index";
     default:

@@ -157,6 +157,7 @@ void DriveSimulator::on_sdo(const co::Sdo& sdo, can::Bus& bus, double now) {
     n.od.set(co::kStatuswordObject, 0, n.sm.statusword() | (n.homed ? kStatuswordHomed : 0));
     n.od.set(co::kPositionActualValueObject, 0, n.position);
     n.od.set(co::kControlwordObject, 0, n.controlword);
+    n.od.set(co::command_object(static_cast<std::int8_t>(n.od.get(0x6060, 0))), 0, n.command);
     std::uint32_t written = 0;
     const auto reply = n.sdo.on_request(sdo, n.od, written);
     if (written == 0x606000) n.od.set(0x6061, 0, n.od.get(0x6060, 0));  // the mode is active
@@ -183,6 +184,17 @@ void DriveSimulator::on_frame(const can::Frame& frame, can::Bus& bus, double now
   // Heartbeats, EMCY, TPDOs and SDO responses of other nodes are not for a drive.
 }
 
+double DriveSimulator::plant_input(const Node& n) const {
+  // RPDO1's command moves the plant only as the object its mode uses: the drive command (0x6060 =
+  // -1) in command_step units, or in csp the target position in position units (as 0x6064), the
+  // set-point of the servo loop that the scenario's plant then stands for.
+  const auto mode = static_cast<std::int8_t>(n.od.get(0x6060, 0));
+  if (mode != co::kModeDriveCommand && mode != co::kModeCsp) return 0.0;
+  if (static_cast<std::uint32_t>(n.od.get(0x1600, 2)) != co::command_mapping(mode)) return 0.0;
+  const double step = mode == co::kModeCsp ? n.cfg.position_step : n.cfg.command_step;
+  return static_cast<double>(n.command) * step;
+}
+
 void DriveSimulator::on_sync(can::Bus& bus, double now, std::uint8_t counter) {
   ++stats_.syncs;
   for (auto& n : nodes_) {
@@ -191,9 +203,7 @@ void DriveSimulator::on_sync(can::Bus& bus, double now, std::uint8_t counter) {
       if (n.y0_pending) {
         n.y0_pending = false;  // report y(0); no command applied yet
       } else {
-        // The drive command is this node's plant input only in its mode (0x6060 = -1).
-        const bool in_mode = n.od.get(0x6060, 0) == co::kModeDriveCommand;
-        const double u = in_mode ? static_cast<double>(n.command) * n.cfg.command_step : 0.0;
+        const double u = plant_input(n);
         const PlantSample s = n.plant.step(u);
         ++n.sample;
         n.position = to_counts(n, s.measured);

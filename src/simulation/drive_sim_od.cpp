@@ -12,8 +12,9 @@ namespace abort_code = can::canopen::sdo_abort_code;
 
 namespace {
 
-// The one layout the simulated node can map (the codec's RPDO1/TPDO1): entry k of each list.
-constexpr std::uint32_t kRpdoEntries[] = {0x60400010, 0x20000020};
+// The one layout the simulated node can map (the codec's RPDO1/TPDO1): entry k of each list;
+// RPDO1's command is the drive command (raw mode) or, in csp, the target position.
+constexpr std::uint32_t kRpdoEntries[] = {0x60400010, co::command_mapping(co::kModeDriveCommand)};
 constexpr std::uint32_t kTpdoEntries[] = {0x60410010, 0x60640020, 0x20010008};
 
 bool pdo_valid(const ObjectDictionary& od, std::uint16_t comm) noexcept {
@@ -27,6 +28,7 @@ std::uint32_t check_mapping(const ObjectDictionary& od, const OdEntry& e, std::i
   if (e.subindex == 0) return static_cast<std::size_t>(v) > n ? abort_code::kPdoLength : 0;
   if (od.get(e.index, 0) != 0) return abort_code::kDeviceState;  // count first set to 0
   const auto entry = static_cast<std::uint32_t>(v);
+  if (e.index == 0x1600 && e.subindex == 2 && entry == co::command_mapping(co::kModeCsp)) return 0;
   return e.subindex <= n && entry == layout[e.subindex - 1] ? 0 : abort_code::kNotMappable;
 }
 
@@ -49,8 +51,10 @@ std::uint32_t check_write(const ObjectDictionary& od, const OdEntry& e, std::int
     case 0x1A00:
       return check_mapping(od, e, v, kTpdoEntries, std::size(kTpdoEntries));
     case 0x6060:
-      // The modes this node has: the manufacturer's drive command (-1); 0, no mode.
-      return v == co::kModeDriveCommand || v == 0 ? 0 : abort_code::kInvalidValue;
+      // The modes this node has: the manufacturer's drive command (-1), cyclic synchronous
+      // position (8); 0, no mode.
+      return v == co::kModeDriveCommand || v == co::kModeCsp || v == 0 ? 0
+                                                                       : abort_code::kInvalidValue;
     default:
       return 0;
   }
@@ -104,6 +108,7 @@ ObjectDictionary make_drive_dictionary(unsigned node, const DriveIdentity& id,
   od.add_number(0x6060, 0, OdType::i8, OdAccess::rw, co::kModeDriveCommand);
   od.add_number(0x6061, 0, OdType::i8, OdAccess::ro, co::kModeDriveCommand);
   od.add_number(co::kPositionActualValueObject, 0, OdType::i32, OdAccess::ro, 0);
+  od.add_number(co::kTargetPositionObject, 0, OdType::i32, OdAccess::rw, 0);
   od.add_number(0x6065, 0, OdType::u32, OdAccess::rw, 1000);  // following error window, counts
   add_range(od, 0x6072, 0, OdType::u16, 0, 3000, 1000);       // max torque, per mille rated
   od.add_number(0x60C2, 0, OdType::u8, OdAccess::constant, 2);

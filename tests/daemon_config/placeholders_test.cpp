@@ -28,18 +28,17 @@ std::vector<std::string> lines_of(const std::string& path) {
   return lines;
 }
 
-/// The example with every placeholder replaced by what a site measured (here the paper's
-/// gantry), key by key in file order: the first occurrence is X's, the second Y's.
+/// The example with every placeholder replaced by what a site measured (here the csp-servo
+/// scenario's axes), key by key in file order: the first occurrence is X's, the second Y's.
 std::string measured_copy(const std::string& dir) {
   const std::map<std::string, std::vector<std::string>> values{
       {"node", {"1", "2"}},
       {"position_step", {"1.0e-6", "1.0e-6"}},
-      {"command_step", {"1.0e-5", "1.0e-5"}},
-      {"u_max", {"200", "200"}},
+      {"u_max", {"0.5", "0.5"}},
       {"following_error_max", {"0.005", "0.005"}},
       {"x0", {"0.0", "0.02"}},
-      {"numerator", {"[0.000691]", "[0.000980]"}},
-      {"denominator", {"[1, -0.9324]", "[1, -0.9608]"}}};
+      {"numerator", {"[0.2]", "[0.25]"}},
+      {"denominator", {"[1, -0.8]", "[1, -0.75]"}}};
   std::map<std::string, std::size_t> seen;
   std::ostringstream out;
   for (std::string l : lines_of(kExample)) {
@@ -74,7 +73,7 @@ TEST(ShippedConfig, HardwareExampleIsRefusedListingEveryValueToMeasure) {
     if (lines[i].find(": MEASURE") != std::string::npos)
       expected_lines.push_back(static_cast<int>(i + 1));
   }
-  ASSERT_EQ(expected_lines.size(), 16U) << "8 values per axis are the site's to measure";
+  ASSERT_EQ(expected_lines.size(), 14U) << "7 values per axis are the site's to measure";
   try {
     (void)load_daemon_config(kExample);
     FAIL() << "the unmeasured example loaded";
@@ -82,7 +81,7 @@ TEST(ShippedConfig, HardwareExampleIsRefusedListingEveryValueToMeasure) {
     const std::string what = e.what();
     EXPECT_EQ(e.line(), expected_lines[0]);
     EXPECT_EQ(e.key(), "axes[0].node");
-    EXPECT_NE(what.find("16 values in all"), std::string::npos) << what;
+    EXPECT_NE(what.find("14 values in all"), std::string::npos) << what;
     for (int line : expected_lines) {
       EXPECT_NE(what.find(kExample + ":" + std::to_string(line) + ": axes["), std::string::npos)
           << "line " << line << " not listed:\n"
@@ -91,7 +90,8 @@ TEST(ShippedConfig, HardwareExampleIsRefusedListingEveryValueToMeasure) {
     EXPECT_NE(what.find("axes[1].model.denominator: the identified denominator [1, -a]"),
               std::string::npos)
         << what;
-    EXPECT_NE(what.find("axes[0].position_step: metres per count of 0x6064"), std::string::npos)
+    EXPECT_NE(what.find("axes[0].position_step: metres per count of 0x6064 and 0x607A"),
+              std::string::npos)
         << what;
   }
 }
@@ -108,7 +108,11 @@ TEST(ShippedConfig, HardwareExampleLoadsOnceMeasured) {
   ASSERT_EQ(c.axes.size(), 2U);
   EXPECT_EQ(c.axes[1].node, 2U);
   EXPECT_EQ(c.axes[1].x0, 0.02);
-  EXPECT_DOUBLE_EQ(c.axes[0].nominal.a[0], 0.9324);
+  EXPECT_DOUBLE_EQ(c.axes[0].nominal.a[0], 0.8);
+  for (const AxisConfig& a : c.axes) {
+    EXPECT_EQ(a.mode, DriveMode::csp) << "real drives take the learned set-point in csp";
+    EXPECT_EQ(a.command_step, a.position_step) << "0x607A is in the position units of 0x6064";
+  }
   // A service waits in Fault for an operator's reset-fault rather than exiting.
   EXPECT_EQ(c.trial.on_fault, TrialConfig::OnFault::wait);
   EXPECT_TRUE(c.dds.enabled);

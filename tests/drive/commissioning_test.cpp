@@ -91,6 +91,20 @@ std::string why(CanMaster& m) {
   return std::string(to_string(m.fault().fault)) + ": " + describe(m.fault().sdo);
 }
 
+TEST(Commissioning, CspMapsTheTargetPositionAndRunsModeEight) {
+  DriveSimConfig sim = sim_config();
+  MasterConfig m = test::master_config(sim, 0.5);
+  for (auto& a : m.axes) a.mode = co::kModeCsp;
+  Bench b(sim, m);
+  ASSERT_EQ(b.bring_up(10.0), CanMaster::BringUp::done) << why(b.master());
+  for (std::size_t j = 0; j < 2; ++j) {
+    const ObjectDictionary& od = b.sim().dictionary(j);
+    EXPECT_EQ(od.get(0x1600, 2), 0x607A0020) << "RPDO1: the target position, 32 bits";
+    EXPECT_EQ(od.get(0x6060, 0), 8);
+    EXPECT_EQ(od.get(0x6061, 0), 8) << "the drive runs cyclic synchronous position";
+  }
+}
+
 TEST(Commissioning, ConfiguresEveryObjectBeforeAnythingMoves) {
   DriveSimConfig sim = sim_config();
   MasterConfig m = test::master_config(sim, 0.5);

@@ -65,6 +65,35 @@ TEST(DriveProtocol, TrialsOverTheBusEqualTheOfflinePlantBitForBit) {
   EXPECT_FALSE(master.faulted());
 }
 
+// In csp the command is the target position 0x607A, in the drive's position units.
+TEST(DriveProtocol, CspTrialsMoveThePlantByTheTargetPositionBitForBit) {
+  DriveSimFile file = default_file();
+  // A drive-command scale 1000x the position unit: a command taken as 0x2000 would show at once.
+  for (auto& a : file.config.axes) a.command_step = 1000 * a.position_step;
+  can::InMemoryBus bus(1024);
+  auto ep = bus.connect();
+  SimThread drives(bus, file.config);
+  MasterConfig m = test::master_config(file.config, 0.5);
+  for (auto& a : m.axes) {
+    a.mode = can::canopen::kModeCsp;
+    a.command_step = a.position_step;
+  }
+  CanMaster master(*ep, m);
+  ASSERT_TRUE(master.bring_up(0.01, 5.0)) << to_string(master.fault().fault);
+  std::vector<test::TrialCounts> trials;
+  ASSERT_TRUE(test::run_trials(master, 2, 200, 0.0005, 1.0, trials))
+      << to_string(master.fault().fault);
+  for (int i = 0; i < 2; ++i) {
+    for (std::size_t j = 0; j < 2; ++j) {
+      const auto& a = file.config.axes[j];
+      EXPECT_EQ(trials[i][j], test::offline_trial(a, file.config.seed, i, static_cast<int>(j), 200,
+                                                  a.position_step))
+          << "trial " << i << " axis " << j;
+    }
+  }
+  EXPECT_FALSE(master.faulted());
+}
+
 TEST(DriveProtocol, BringUpReachesOperationEnabledAndQuickStopDisables) {
   const DriveSimFile file = default_file();
   can::InMemoryBus bus(1024);

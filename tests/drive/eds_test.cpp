@@ -1,6 +1,7 @@
 // EDS files (CiA 306): the shipped one of the simulated drive against its dictionary and against
 // what akf-ilcd writes, and broken copies, each refused naming the object and what is wrong.
 
+#include <array>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -69,6 +70,35 @@ TEST(Eds, TheShippedFileDescribesTheSimulatedDrivesDictionary) {
 
 TEST(Eds, TheShippedFileHasEveryObjectAkfIlcdWrites) {
   EXPECT_EQ(joined(check_against_eds(Eds::load(kShipped), default_plan())), "");
+}
+
+TEST(Eds, TheShippedFileHasTheTargetPositionTheCspMappingNames) {
+  CommissioningConfig c;
+  c.node = 1;
+  c.mode = can::canopen::kModeCsp;
+  EXPECT_EQ(joined(check_against_eds(Eds::load(kShipped), commissioning_plan(c))), "");
+}
+
+TEST(Eds, AMappedObjectMustBeThereMappableAndOfTheMappedLength) {
+  CommissioningConfig c;
+  c.node = 1;
+  c.mode = can::canopen::kModeCsp;
+  const std::string target = "ParameterName=Target position\nObjectType=0x7\nDataType=0x0004\n";
+  const std::string maps = "0x1600:02 (RPDO1 mapping entry 2) maps 0x607A:00 (target position)";
+  const std::vector<std::array<std::string, 4>> cases = {
+      {"unmappable", "AccessType=rw\nDefaultValue=0\nPDOMapping=1\n\n[60C2]",
+       "AccessType=rw\nDefaultValue=0\nPDOMapping=0\n\n[60C2]",
+       maps + ", which the EDS does not allow in a PDO (PDOMapping=0)"},
+      {"narrow", target, "ParameterName=Target position\nObjectType=0x7\nDataType=0x0003\n",
+       maps + " with 32 bits; its DataType is INTEGER16 (0x0003)"},
+      {"absent", "[607A]", "[607B]", maps + ", which is not in the EDS"},
+  };
+  for (const auto& [name, from, to, problem] : cases) {
+    const auto problems =
+        check_against_eds(Eds::load(broken_copy(name, from, to)), commissioning_plan(c));
+    ASSERT_EQ(problems.size(), 1U) << name << ":\n" << joined(problems);
+    EXPECT_EQ(problems[0], problem) << name;
+  }
 }
 
 TEST(Eds, BrokenCopiesNameTheObjectAndWhatIsWrong) {

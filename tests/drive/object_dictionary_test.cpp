@@ -34,7 +34,9 @@ TEST(DriveDictionary, AnswersTheAbortCodesOfCiA301) {
   EXPECT_EQ(write_u(od, 0x1017, 0, 5, 1), ac::kLengthTooLow);
   EXPECT_EQ(write_u(od, 0x6072, 0, 3001, 2), ac::kValueTooHigh);
   EXPECT_EQ(write_u(od, 0x60C2, 2, 0x40, 1), ac::kValueTooHigh) << "index above 63";
-  EXPECT_EQ(write_u(od, 0x6060, 0, 8, 1), ac::kInvalidValue) << "a mode the node does not have";
+  EXPECT_EQ(write_u(od, 0x6060, 0, 9, 1), ac::kInvalidValue) << "csv: a mode the node lacks";
+  EXPECT_EQ(write_u(od, 0x6060, 0, 8, 1), 0U) << "csp";
+  EXPECT_EQ(write_u(od, 0x1600, 2, 0x607A0020, 4), ac::kDeviceState) << "RPDO1 still valid";
   ASSERT_EQ(od.read(0x1018, 4, out), 0U);
   EXPECT_EQ(out, (std::vector<std::uint8_t>{0x03, 0x10, 0, 0})) << "serial: base + node id";
   EXPECT_EQ(write_u(od, 0x6060, 0, 0xFF, 1), 0U);

@@ -22,8 +22,10 @@ inline double test_input(int trial, int axis, int k, int samples) {
 using TrialCounts = std::vector<std::vector<std::int32_t>>;
 
 /// Offline: the plant simulator with the inputs quantised exactly as the bus quantises them.
+/// step: the command's units per count (command_step; in csp, position_step).
 inline std::vector<std::int32_t> offline_trial(const drive::DriveAxisConfig& a, std::uint64_t seed,
-                                               int trial, int axis, int samples) {
+                                               int trial, int axis, int samples, double step = 0) {
+  if (step == 0) step = a.command_step;
   AxisPlant plant(a.plant, seed, a.plant_index);
   std::vector<std::int32_t> out;
   auto counts = [&](double y) {
@@ -31,8 +33,8 @@ inline std::vector<std::int32_t> offline_trial(const drive::DriveAxisConfig& a, 
   };
   out.push_back(counts(plant.begin_trial(trial).measured));
   for (int k = 0; k < samples; ++k) {
-    const double c = std::round(test_input(trial, axis, k, samples) / a.command_step);
-    out.push_back(counts(plant.step(c * a.command_step).measured));
+    const double c = std::round(test_input(trial, axis, k, samples) / step);
+    out.push_back(counts(plant.step(c * step).measured));
   }
   return out;
 }

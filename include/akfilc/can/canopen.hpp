@@ -14,19 +14,21 @@
 //   TPDO1       0x180 + node  6|7  statusword u16 (0x6041), position actual value i32 (0x6064),
 //                                  encoder counts, [SYNC counter u8 (0x2001:00, below)];
 //                                  drive -> controller, once per SYNC
-//   RPDO1       0x200 + node  6    controlword u16 (0x6040), drive command i32 (0x2000, below);
-//                                  controller -> drive, applied at the next SYNC
+//   RPDO1       0x200 + node  6    controlword u16 (0x6040), the command i32: target position
+//                                  (0x607A) in cyclic synchronous position mode, or drive
+//                                  command (0x2000, below); controller -> drive, applied at the
+//                                  next SYNC
 //   SDO         0x580 + node  8    server -> client, 0x600 + node: client -> server (sdo.hpp)
 //   heartbeat   0x700 + node  1    NMT state (0x00 boot-up, 0x04 stopped, 0x05 operational,
 //                                  0x7F pre-operational)
 //
-// The target object of RPDO1 is the manufacturer-specific object 0x2000:00 "drive command"
-// (INTEGER32, counts of the axis' input scale), used with modes of operation 0x6060 = -1
-// (manufacturer-specific: the drive applies the command as its plant input). Why not a profile
-// object: the ILC's input is the plant's raw input signal, not a setpoint for a loop inside the
-// drive; 0x60FF target velocity would tell anyone reading a candump with a CiA 402 decoder that
-// the drive closes a velocity loop, which it does not, and 0x6071 target torque is INTEGER16 in
-// per mille of rated torque, too narrow for a command in counts.
+// The target object of RPDO1 follows the axis's mode. In cyclic synchronous position mode
+// (0x6060 = 8, CiA 402) it is the target position 0x607A (INTEGER32, position units as 0x6064):
+// the learned input is the set-point of the drive's own servo loop, the usual way ILC is added to
+// an industrial axis. In the raw mode it is the manufacturer-specific object 0x2000:00 "drive
+// command" (INTEGER32, counts of the axis' input scale) with 0x6060 = -1: the drive applies the
+// command as its plant input, as the paper's plants take it. Velocity (0x60FF) and torque
+// (0x6071, INTEGER16) set-points are not offered: see docs/can-protocol.md.
 //
 // The optional 7th byte of TPDO1, manufacturer object 0x2001:00 "sample SYNC counter", echoes the
 // counter of the SYNC whose sample the PDO carries. With it the controller can tell a late reply
@@ -50,8 +52,19 @@ namespace akfilc::can::canopen {
 inline constexpr std::uint16_t kControlwordObject = 0x6040;
 inline constexpr std::uint16_t kStatuswordObject = 0x6041;
 inline constexpr std::uint16_t kPositionActualValueObject = 0x6064;
-inline constexpr std::uint16_t kDriveCommandObject = 0x2000;  // RPDO1's target, see above
-inline constexpr std::int8_t kModeDriveCommand = -1;          // 0x6060 value for that mode
+inline constexpr std::uint16_t kDriveCommandObject = 0x2000;    // RPDO1's target, see above
+inline constexpr std::uint16_t kTargetPositionObject = 0x607A;  // ... in csp
+inline constexpr std::int8_t kModeDriveCommand = -1;            // 0x6060 value for that mode
+inline constexpr std::int8_t kModeCsp = 8;  // 0x6060: cyclic synchronous position (CiA 402)
+
+/// The object RPDO1's command maps in a mode of operation (0x6060), see above.
+[[nodiscard]] constexpr std::uint16_t command_object(std::int8_t mode) noexcept {
+  return mode == kModeCsp ? kTargetPositionObject : kDriveCommandObject;
+}
+/// RPDO1's second mapping entry (CiA 301: index, subindex 0, 32 bits) in a mode.
+[[nodiscard]] constexpr std::uint32_t command_mapping(std::int8_t mode) noexcept {
+  return (std::uint32_t{command_object(mode)} << 16) | 0x20U;
+}
 
 // The broadcast COB-IDs, then the bases of the per-node ones (base + node id).
 inline constexpr std::uint32_t kNmtId = 0x000, kSyncId = 0x080;
@@ -134,7 +147,7 @@ struct Emcy {
 struct Rpdo1 {
   NodeId node{1};
   std::uint16_t controlword = 0;
-  std::int32_t command = 0;  // 0x2000 drive command, counts
+  std::int32_t command = 0;  // 0x607A target position or 0x2000 drive command, counts
   friend bool operator==(const Rpdo1&, const Rpdo1&) = default;
 };
 struct Tpdo1 {

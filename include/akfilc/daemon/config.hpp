@@ -22,9 +22,18 @@
 
 namespace akfilc::daemon {
 
+/// What RPDO1's command is (docs/configuration.md, axes[].mode): the target position of the
+/// drive's servo loop (csp, 0x6060 = 8) or the plant's raw input (0x2000, 0x6060 = -1).
+enum class DriveMode : std::int8_t {
+  raw = can::canopen::kModeDriveCommand,
+  csp = can::canopen::kModeCsp,
+};
+std::string_view to_string(DriveMode m) noexcept;
+
 struct AxisConfig {
   std::string name = "X";
   unsigned node = 1;                 ///< CANopen node id, unique
+  DriveMode mode = DriveMode::raw;   ///< the default depends on the backend (config_axes.cpp)
   double position_step = 1e-6;       ///< metres per encoder count
   double command_step = 1e-5;        ///< drive-command units per count
   double u_max = 1e3;                ///< input saturation |u| <= u_max (clamped and counted)

@@ -44,6 +44,7 @@ struct MasterAxisConfig {
   double command_step = 1e-5;   ///< drive-command units per count
   ExpectedIdentity identity;    ///< checked against 0x1018 at bring-up
   std::vector<SdoWrite> sdo;    ///< drive-specific writes at bring-up, each read back
+  std::int8_t mode = can::canopen::kModeDriveCommand;  ///< 0x6060: what RPDO1's command is
 };
 
 struct MasterConfig {

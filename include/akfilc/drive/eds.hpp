@@ -21,6 +21,7 @@ struct EdsObject {
   std::uint16_t data_type = 0;            ///< DataType (0x0007 UNSIGNED32, ...)
   std::string access;                     ///< AccessType, lower case: ro, wo, rw, rwr, rww, const
   std::optional<std::int64_t> low, high;  ///< LowLimit, HighLimit
+  bool pdo_mapping = false;               ///< PDOMapping=1: the object may be mapped into a PDO
   bool readable() const { return access != "wo"; }
   bool writable() const {
     return access == "rw" || access == "wo" || access == "rwr" || access == "rww";
@@ -56,7 +57,8 @@ std::size_t eds_type_size(std::uint16_t data_type) noexcept;
 std::string eds_type_name(std::uint16_t data_type);
 
 /// Each problem of the plan against the EDS, one line each: "0x60C2:02 (interpolation time
-/// index): DataType is UNSIGNED8 (0x0005), akf-ilcd writes INTEGER8 (0x0002)". Empty: fine.
+/// index): DataType is UNSIGNED8 (0x0005), akf-ilcd writes INTEGER8 (0x0002)". Every object a
+/// PDO mapping entry names must be there, mappable, with the entry's length. Empty: fine.
 std::vector<std::string> check_against_eds(const Eds& eds,
                                            const std::vector<CommissioningStep>& plan);
 

@@ -103,6 +103,7 @@ class DriveSimulator {
   void on_sdo(const can::canopen::Sdo& sdo, can::Bus& bus, double now);
   void send_tpdo(Node& n, can::Bus& bus, double now, std::int32_t reported, std::uint8_t counter);
   double heartbeat_period(const Node& n) const;
+  double plant_input(const Node& n) const;
   std::int32_t to_counts(const Node& n, double metres) const;
 
   DriveSimConfig cfg_;

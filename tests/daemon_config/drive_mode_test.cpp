@@ -1,0 +1,91 @@
+// axes[].mode: what RPDO1's command is. csp (the target position of the drive's servo loop) by
+// default on real drives, raw (the plant's input) on the in-process drives; velocity and torque
+// set-points refused with the reason; the learning hash of a raw axis as before the key existed.
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include <akfilc/config/yaml_reader.hpp>
+#include <akfilc/daemon/config.hpp>
+
+using namespace akfilc;
+using namespace akfilc::daemon;
+namespace fs = std::filesystem;
+
+namespace {
+
+DaemonConfig load(const std::string& yaml) {
+  const fs::path dir =
+      fs::path(::testing::TempDir()) /
+      ("mode-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "-" +
+       ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  fs::create_directories(dir);
+  const std::string path = (dir / "d.yaml").string();
+  std::ofstream(path) << yaml;
+  return load_daemon_config(path);
+}
+
+std::string axes(const std::string& backend, const std::string& extra) {
+  return "bus: {backend: " + backend +
+         "}\n"
+         "axes:\n"
+         "  - {name: X, node: 1, position_step: 1.0e-6, x0: 0.0" +
+         extra +
+         ",\n"
+         "     model: {numerator: [0.2], denominator: [1, -0.8]}}\n"
+         "  - {name: Y, node: 2, position_step: 1.0e-6, x0: 0.02" +
+         extra +
+         ",\n"
+         "     model: {numerator: [0.25], denominator: [1, -0.75]}}\n";
+}
+
+std::string error_of(const std::string& yaml) {
+  try {
+    (void)load(yaml);
+  } catch (const ConfigError& e) {
+    return e.key() + ": " + e.what();
+  }
+  return "loaded";
+}
+
+}  // namespace
+
+TEST(DriveModeConfig, CspOnRealDrivesRawOnTheSimulatedOnes) {
+  const DaemonConfig real = load(axes("socketcan", ""));
+  EXPECT_EQ(real.axes[0].mode, DriveMode::csp);
+  EXPECT_EQ(real.axes[0].command_step, 1.0e-6) << "csp: the position unit";
+  const DaemonConfig sim = load(axes("simulated", ""));
+  EXPECT_EQ(sim.axes[1].mode, DriveMode::raw);
+  EXPECT_EQ(sim.axes[1].command_step, 1.0e-5) << "raw: the drive command's own default";
+  EXPECT_EQ(load(axes("socketcan", ", mode: raw")).axes[1].mode, DriveMode::raw);
+  EXPECT_EQ(load(axes("simulated", ", mode: csp")).axes[0].mode, DriveMode::csp);
+}
+
+TEST(DriveModeConfig, VelocityTorqueAndUnknownModesAreRefusedNamingTheKey) {
+  for (const char* m : {"csv", "cst"}) {
+    const std::string e = error_of(axes("socketcan", std::string(", mode: ") + m));
+    EXPECT_NE(e.find("axes[0].mode"), std::string::npos) << e;
+    EXPECT_NE(e.find("is not offered"), std::string::npos) << e;
+  }
+  const std::string e = error_of(axes("socketcan", ", mode: position"));
+  EXPECT_NE(e.find("axes[0].mode"), std::string::npos) << e;
+  EXPECT_NE(e.find("csp"), std::string::npos) << e;
+}
+
+TEST(DriveModeConfig, CspTakesTheTargetPositionInThePositionUnits) {
+  EXPECT_EQ(load(axes("socketcan", ", command_step: 1.0e-6")).axes[0].command_step, 1.0e-6);
+  const std::string e = error_of(axes("socketcan", ", command_step: 1.0e-5"));
+  EXPECT_NE(e.find("axes[0].command_step"), std::string::npos) << e;
+  EXPECT_NE(e.find("must equal position_step"), std::string::npos) << e;
+}
+
+TEST(DriveModeConfig, TheModeIsPartOfTheLearningHashAndRawHashesAsBefore) {
+  const std::uint64_t raw = learning_hash(load(axes("socketcan", ", mode: raw")));
+  const std::uint64_t csp = learning_hash(load(axes("socketcan", ", mode: csp")));
+  EXPECT_NE(raw, csp) << "state learned on a set-point is no plant input";
+  // The key written out or not, raw hashes alike: state saved before it existed still loads.
+  EXPECT_EQ(learning_hash(load(axes("simulated", ""))),
+            learning_hash(load(axes("simulated", ", mode: raw"))));
+}
