@@ -14,6 +14,7 @@ axes:
     node: 1                      # CANopen node id
     position_step: 1.0e-6        # metres per encoder count (0x6064)
     command_step: 1.0e-5         # drive-command units per count (0x2000)
+    # software_limits: [-0.1, 0.5] # m; 0x607D min, max at power-on (default: none, both 0)
   - name: Y
     node: 2
     position_step: 1.0e-6

@@ -1,7 +1,9 @@
 // The commissioning keys of an axis: the identity 0x1018 expected of its drive and the
 // drive-specific SDO writes akf-ilcd makes at bring-up (docs/configuration.md, "Commissioning").
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <filesystem>
 
 #include "config_sections.hpp"
@@ -116,6 +118,7 @@ void check_eds(Reading& r, const DaemonConfig& c) {
     cc.identity = ax.identity;
     cc.writes = ax.sdo;
     cc.mode = static_cast<std::int8_t>(ax.mode);
+    cc.travel = axis_travel(c, j);
     std::vector<std::string> problems =
         drive::check_against_eds(eds, drive::commissioning_plan(cc));
     check_identity(eds, ax, problems);
@@ -127,3 +130,22 @@ void check_eds(Reading& r, const DaemonConfig& c) {
 }
 
 }  // namespace akfilc::daemon::detail
+
+namespace akfilc::daemon {
+
+std::array<std::int32_t, 2> axis_travel(const DaemonConfig& c, std::size_t j) {
+  const AxisConfig& ax = c.axes[j];
+  double lo = ax.x0, hi = ax.x0;
+  const Eigen::MatrixXd& r = c.trial.reference.table();
+  if (static_cast<Eigen::Index>(j) < r.cols()) {
+    lo = std::min(lo, r.col(static_cast<Eigen::Index>(j)).minCoeff());
+    hi = std::max(hi, r.col(static_cast<Eigen::Index>(j)).maxCoeff());
+  }
+  const auto counts = [&](double metres) {
+    const double v = std::clamp(std::round(metres / ax.position_step), -2147483648.0, 2147483647.0);
+    return static_cast<std::int32_t>(v);
+  };
+  return {counts(lo), counts(hi)};
+}
+
+}  // namespace akfilc::daemon

@@ -13,7 +13,7 @@ drive::MasterConfig master_config(const DaemonConfig& c) {
   drive::MasterConfig m;
   for (const auto& a : c.axes) {
     m.axes.push_back({a.name, a.node, a.position_step, a.command_step, a.identity, a.sdo,
-                      static_cast<std::int8_t>(a.mode)});
+                      static_cast<std::int8_t>(a.mode), axis_travel(c, m.axes.size())});
   }
   m.heartbeat_timeout = c.bus.heartbeat_timeout;
   m.period = c.trial.period;

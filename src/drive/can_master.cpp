@@ -52,6 +52,7 @@ CanMaster::CanMaster(can::Bus& bus, MasterConfig config)
     c.identity = a.identity;
     c.writes = a.sdo;
     c.mode = a.mode;
+    c.travel = a.travel;
     commission_[j] =
         Commissioning(static_cast<std::uint8_t>(a.node), commissioning_plan(c), config_.sdo);
   }

@@ -13,7 +13,7 @@ constexpr std::uint32_t kPdoInvalid = 1U << 31;  // COB-ID bit 31: the PDO is no
 constexpr std::uint32_t kPdoNoRtr = 1U << 30;    // COB-ID bit 30: a drive may set it on its own
 constexpr std::uint8_t kSynchronous = 1;         // transmission type: every SYNC
 // CiA 306 DataTypes.
-constexpr std::uint16_t kI8 = 0x0002, kU8 = 0x0005, kU16 = 0x0006, kU32 = 0x0007;
+constexpr std::uint16_t kI8 = 0x0002, kI32 = 0x0004, kU8 = 0x0005, kU16 = 0x0006, kU32 = 0x0007;
 
 std::uint32_t size_mask(std::uint8_t size) noexcept {
   return size >= 4 ? 0xFFFFFFFFU : (1U << (8 * size)) - 1;
@@ -33,8 +33,16 @@ class Plan {
     steps.push_back(
         {Op::write, w.index, w.subindex, w.size, w.value, 0xFFFFFFFFU, false, w.data_type});
   }
+  // 0x607D:01/02, optional: a drive without software limits has nothing to cut the travel.
+  void travel(const std::array<std::int32_t, 2>& t) {
+    using C = CommissioningStep::Check;
+    for (std::uint8_t k = 1; k <= 2; ++k) {
+      steps.push_back({Op::read, 0x607D, k, 4, static_cast<std::uint32_t>(t[k - 1U]), 0, false,
+                       kI32, k == 1 ? C::travel_min : C::travel_max, true});
+    }
+  }
   static std::uint8_t size_of(std::uint16_t type) {
-    return type == kU32 ? 4 : type == kU16 ? 2 : 1;
+    return type == kU32 || type == kI32 ? 4 : type == kU16 ? 2 : 1;
   }
   // CiA 301 7.5.2.36/38: the PDO invalid, its mapping emptied, filled, counted, the PDO valid.
   void pdo(std::uint16_t comm, std::uint32_t cob_id, std::initializer_list<std::uint32_t> entries) {
@@ -85,6 +93,7 @@ std::vector<CommissioningStep> commissioning_plan(const CommissioningConfig& c) 
   p.write(0x60C2, 2, kI8, static_cast<std::uint8_t>(index));
   p.write(0x1017, 0, kU16, static_cast<std::uint32_t>(std::llround(c.heartbeat_producer * 1e3)));
   for (const SdoWrite& w : c.writes) p.write(w);
+  if (c.travel) p.travel(*c.travel);
   const auto mode = static_cast<std::uint8_t>(c.mode);
   p.write(0x6060, 0, kI8, mode);
   p.read(0x6061, 0, kI8, mode, 0xFF);  // the drive runs the mode written
@@ -103,6 +112,7 @@ void Commissioning::begin(double now) noexcept {
   started_ = false;
   answered_ = false;
   failure_ = {};
+  limit_min_ = 0;
   client_.reset();
 }
 
@@ -168,6 +178,11 @@ std::optional<can::Frame> Commissioning::on_response(const co::Sdo& s, double no
   answered_ = true;
   std::optional<can::Frame> out = client_.on_response(s, now);
   if (client_.status() == SdoClient::Status::failed) {
+    const std::uint32_t code = client_.abort_code();
+    namespace ac = co::sdo_abort_code;
+    if (plan_[at_].optional && client_.error() == SdoError::aborted &&
+        (code == ac::kNoObject || code == ac::kNoSubindex))
+      return next_step(now);  // the drive has no such object: nothing to check
     fail_from_client();
     return out;
   }
@@ -181,19 +196,50 @@ std::optional<can::Frame> Commissioning::after_transfer(double now) noexcept {
     reading_back_ = true;  // every write is read back
     return start_step(now);
   }
-  const std::uint32_t mask = s.mask & size_mask(s.size);
   const std::uint32_t v = client_.value();
-  if (((v ^ s.value) & mask) != 0) {
-    failure_ = base_failure();
-    failure_.kind = SdoFailure::Kind::mismatch;
-    failure_.expected = s.value;
-    failure_.actual = v;
-    failure_.mask = mask;
-    failure_.identity = s.identity;
-    status_ = Status::failed;
-    return std::nullopt;
-  }
+  if (!check_value(s, v)) return std::nullopt;
   if (s.index == 0x1018 && s.subindex >= 1 && s.subindex <= 4) identity_[s.subindex - 1] = v;
+  return next_step(now);
+}
+
+bool Commissioning::check_value(const CommissioningStep& s, std::uint32_t v) noexcept {
+  using C = CommissioningStep::Check;
+  const auto signed_v = static_cast<std::int32_t>(v);
+  bool ok = true;
+  SdoFailure::Kind kind = SdoFailure::Kind::mismatch;
+  if (s.check == C::equal) {
+    ok = ((v ^ s.value) & s.mask & size_mask(s.size)) == 0;
+  } else if (s.check == C::travel_min) {
+    limit_min_ = signed_v;  // judged with the maximum: both 0 means no limits
+  } else {
+    kind = SdoFailure::Kind::limit;
+    const auto lowest = static_cast<std::int32_t>(plan_[at_ - 1].value);
+    const auto highest = static_cast<std::int32_t>(s.value);
+    if (limit_min_ != 0 || signed_v != 0) {
+      if (limit_min_ > lowest) {
+        failure_ = base_failure();
+        failure_.subindex = 1;
+        failure_.kind = kind;
+        failure_.expected = static_cast<std::uint32_t>(lowest);
+        failure_.actual = static_cast<std::uint32_t>(limit_min_);
+        status_ = Status::failed;
+        return false;
+      }
+      ok = signed_v >= highest;
+    }
+  }
+  if (ok) return true;
+  failure_ = base_failure();
+  failure_.kind = kind;
+  failure_.expected = s.value;
+  failure_.actual = v;
+  failure_.mask = s.mask & size_mask(s.size);
+  failure_.identity = s.identity;
+  status_ = Status::failed;
+  return false;
+}
+
+std::optional<can::Frame> Commissioning::next_step(double now) noexcept {
   ++at_;
   reading_back_ = false;
   if (at_ == plan_.size()) {

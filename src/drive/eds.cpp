@@ -213,7 +213,7 @@ std::vector<std::string> check_against_eds(const Eds& eds,
     const EdsObject* o = eds.find(s.index, s.subindex);
     const char* verb = write ? "akf-ilcd writes it" : "akf-ilcd reads it";
     if (o == nullptr) {
-      out.push_back(what + ": not in the EDS; " + verb);
+      if (!s.optional) out.push_back(what + ": not in the EDS; " + verb);
       continue;
     }
     // The size is what goes on the wire; the type name says what was meant.

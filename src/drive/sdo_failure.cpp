@@ -60,6 +60,8 @@ std::string object_name(std::uint16_t index, std::uint8_t sub) {
       return "position actual value";
     case 0x607A:
       return "target position";
+    case 0x607D:
+      return sub == 1 ? "software position limit min" : "software position limit max";
     case 0x60C2:
       return sub == 1 ? "interpolation time period value" : "interpolation time index";
     default:
@@ -94,6 +96,14 @@ std::string describe(const SdoFailure& f) {
       return node + what + " read back " + hex(f.actual & f.mask, 8) + ", expected " +
              hex(f.expected & f.mask, 8) +
              (f.mask != 0xFFFFFFFF ? " (bits " + hex(f.mask, 8) + " compared)" : "");
+    case SdoFailure::Kind::limit: {
+      const auto limit = static_cast<std::int32_t>(f.actual);
+      const auto travel = static_cast<std::int32_t>(f.expected);
+      return node + what + " is " + std::to_string(limit) + " counts, " +
+             (f.subindex == 1 ? "above the lowest" : "below the highest") +
+             " position the trials reach (" + std::to_string(travel) +
+             " counts of 0x6064): the drive would stop the axis mid-trial";
+    }
   }
   return node + "?";
 }

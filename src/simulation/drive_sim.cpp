@@ -16,7 +16,7 @@ DriveSimulator::DriveSimulator(DriveSimConfig config)
     : cfg_(std::move(config)), drop_rng_(mix_seed(cfg_.seed, 0xD509ULL, 0xD509ULL)) {
   for (const auto& a : cfg_.axes) {
     Node n(a, cfg_.seed, cfg_);
-    n.od = make_drive_dictionary(a.node, cfg_.identity, cfg_.heartbeat_period);
+    n.od = make_drive_dictionary(a.node, cfg_.identity, cfg_.heartbeat_period, a.software_limits);
     n.position = to_counts(n, a.plant.x0 + a.plant.offset);
     nodes_.push_back(std::move(n));
   }
@@ -56,7 +56,8 @@ void DriveSimulator::reboot(Node& n, can::Bus& bus, double now) {
   n.delayed.clear();
   // Reset node and reset communication both bring the dictionary back to its power-on values:
   // what the master configured is gone, as on a real drive without a stored configuration.
-  n.od = make_drive_dictionary(n.cfg.node, cfg_.identity, cfg_.heartbeat_period);
+  n.od = make_drive_dictionary(n.cfg.node, cfg_.identity, cfg_.heartbeat_period,
+                               n.cfg.software_limits);
   n.sdo = SdoServer(n.cfg.node, cfg_.faults.sdo);
   n.nmt = co::NmtState::boot_up;
   send(bus, co::encode(co::Heartbeat{co::NodeId(n.cfg.node), co::NmtState::boot_up}), now);

@@ -1,6 +1,7 @@
 // config/drive-sim.yaml: akf-ilc-drive-sim's configuration file, and the parts of it that the
 // daemon's simulated bus shares (identity, SDO faults).
 
+#include <cmath>
 #include <filesystem>
 
 #include <akfilc/config/yaml_reader.hpp>
@@ -78,6 +79,13 @@ DriveSimFile load_drive_sim_config(const std::string& path) {
     if (ax.node == 0) a.fail("node", "missing (expected a CANopen node id 1..127)");
     ax.position_step = a.number("position_step", ax.position_step, Range::positive());
     ax.command_step = a.number("command_step", ax.command_step, Range::positive());
+    if (a.has("software_limits")) {
+      const std::vector<double> lim = a.numbers("software_limits", 2, Range{-1e3, 1e3});
+      if (lim.size() != 2 || !(lim[0] < lim[1]))
+        a.fail("software_limits", "expected [min, max] in metres, min below max");
+      for (std::size_t k = 0; k < 2; ++k)
+        ax.software_limits[k] = static_cast<std::int32_t>(std::round(lim[k] / ax.position_step));
+    }
     for (const auto& other : c.axes) {
       if (other.node == ax.node)
         a.fail("node", "node id " + std::to_string(ax.node) + " is used twice");

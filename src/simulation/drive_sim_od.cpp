@@ -84,7 +84,8 @@ void add_string(ObjectDictionary& od, std::uint16_t index, OdAccess access, std:
 }  // namespace
 
 ObjectDictionary make_drive_dictionary(unsigned node, const DriveIdentity& id,
-                                       double heartbeat_period) {
+                                       double heartbeat_period,
+                                       std::array<std::int32_t, 2> software_limits) {
   ObjectDictionary od;
   od.add_number(0x1000, 0, OdType::u32, OdAccess::constant, 0x00020192);  // CiA 402 servo drive
   od.add_number(0x1001, 0, OdType::u8, OdAccess::ro, 0);
@@ -109,6 +110,9 @@ ObjectDictionary make_drive_dictionary(unsigned node, const DriveIdentity& id,
   od.add_number(0x6061, 0, OdType::i8, OdAccess::ro, co::kModeDriveCommand);
   od.add_number(co::kPositionActualValueObject, 0, OdType::i32, OdAccess::ro, 0);
   od.add_number(co::kTargetPositionObject, 0, OdType::i32, OdAccess::rw, 0);
+  od.add_number(0x607D, 0, OdType::u8, OdAccess::constant, 2);
+  od.add_number(0x607D, 1, OdType::i32, OdAccess::rw, software_limits[0]);
+  od.add_number(0x607D, 2, OdType::i32, OdAccess::rw, software_limits[1]);
   od.add_number(0x6065, 0, OdType::u32, OdAccess::rw, 1000);  // following error window, counts
   add_range(od, 0x6072, 0, OdType::u16, 0, 3000, 1000);       // max torque, per mille rated
   od.add_number(0x60C2, 0, OdType::u8, OdAccess::constant, 2);

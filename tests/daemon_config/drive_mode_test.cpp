@@ -1,6 +1,7 @@
 // axes[].mode: what RPDO1's command is. csp (the target position of the drive's servo loop) by
 // default on real drives, raw (the plant's input) on the in-process drives; velocity and torque
 // set-points refused with the reason; the learning hash of a raw axis as before the key existed.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -88,4 +89,18 @@ TEST(DriveModeConfig, TheModeIsPartOfTheLearningHashAndRawHashesAsBefore) {
   // The key written out or not, raw hashes alike: state saved before it existed still loads.
   EXPECT_EQ(learning_hash(load(axes("simulated", ""))),
             learning_hash(load(axes("simulated", ", mode: raw"))));
+}
+
+TEST(DriveModeConfig, TheTravelCheckedAgainstSoftwareLimitsIsTheReferencesRangeInCounts) {
+  const DaemonConfig c = load(axes("simulated", ""));
+  const Eigen::MatrixXd& r = c.trial.reference.table();
+  for (std::size_t j = 0; j < 2; ++j) {
+    const auto col = r.col(static_cast<Eigen::Index>(j));
+    const double lo = std::min(col.minCoeff(), c.axes[j].x0);
+    const double hi = std::max(col.maxCoeff(), c.axes[j].x0);
+    const auto t = axis_travel(c, j);
+    EXPECT_EQ(t[0], static_cast<std::int32_t>(std::lround(lo / 1.0e-6))) << j;
+    EXPECT_EQ(t[1], static_cast<std::int32_t>(std::lround(hi / 1.0e-6))) << j;
+    EXPECT_LT(t[0], t[1]);
+  }
 }

@@ -302,7 +302,7 @@ TEST(DriveProtocol, SyncCarriesTheCounterAndOnlyItsEchoIsFresh) {
   auto master_ep = bus.connect();
   auto wire = bus.connect();
   MasterConfig cfg;
-  cfg.axes.push_back(MasterAxisConfig{"X", 1, 1e-6, 1e-5, {}, {}});
+  cfg.axes.emplace_back();  // X, node 1, the default scales
   CanMaster master(*master_ep, cfg);
   for (int k = 1; k <= 245; ++k) {  // 1..240, then round again
     master.send_sync();
@@ -437,6 +437,10 @@ TEST(DriveSimConfigFile, BadFilesNameTheKey) {
   const std::string base =
       "scenario: paper\naxes:\n  - {name: X, node: 1}\n  - {name: Y, node: 2}\n";
   EXPECT_NO_THROW(load_drive_sim_config(write("ok.yaml", base)));
+  const auto limited = load_drive_sim_config(
+      write("lim.yaml",
+            "scenario: paper\naxes:\n  - {name: X, node: 1, software_limits: [-0.1, 0.5]}\n"));
+  EXPECT_EQ(limited.config.axes[0].software_limits, (std::array<std::int32_t, 2>{-100000, 500000}));
   struct Case {
     std::string text, key;
   };
@@ -445,6 +449,10 @@ TEST(DriveSimConfigFile, BadFilesNameTheKey) {
              "axes[1].node"},
         Case{"scenario: paper\naxes:\n  - {name: Z, node: 1}\n", "axes[0].name"},
         Case{"scenario: paper\naxes:\n  - {name: X, node: 200}\n", "axes[0].node"},
+        Case{"scenario: paper\naxes:\n  - {name: X, node: 1, software_limits: [0.2, 0.1]}\n",
+             "axes[0].software_limits"},
+        Case{"scenario: paper\naxes:\n  - {name: X, node: 1, software_limits: [0.1]}\n",
+             "axes[0].software_limits"},
         Case{base + "faults: {drop_fraction: 1.5}\n", "faults.drop_fraction"},
         Case{base + "heartbeat: 1\n", "heartbeat"}}) {
     try {

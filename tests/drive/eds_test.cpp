@@ -86,8 +86,8 @@ TEST(Eds, AMappedObjectMustBeThereMappableAndOfTheMappedLength) {
   const std::string target = "ParameterName=Target position\nObjectType=0x7\nDataType=0x0004\n";
   const std::string maps = "0x1600:02 (RPDO1 mapping entry 2) maps 0x607A:00 (target position)";
   const std::vector<std::array<std::string, 4>> cases = {
-      {"unmappable", "AccessType=rw\nDefaultValue=0\nPDOMapping=1\n\n[60C2]",
-       "AccessType=rw\nDefaultValue=0\nPDOMapping=0\n\n[60C2]",
+      {"unmappable", "AccessType=rw\nDefaultValue=0\nPDOMapping=1\n\n[607D]",
+       "AccessType=rw\nDefaultValue=0\nPDOMapping=0\n\n[607D]",
        maps + ", which the EDS does not allow in a PDO (PDOMapping=0)"},
       {"narrow", target, "ParameterName=Target position\nObjectType=0x7\nDataType=0x0003\n",
        maps + " with 32 bits; its DataType is INTEGER16 (0x0003)"},

@@ -98,8 +98,14 @@ inline bool run_trials(drive::CanMaster& m, int trials, int samples, double peri
 /// The default two-axis set-up of config/drive-sim.yaml, as master and drive configurations.
 inline drive::MasterConfig master_config(const drive::DriveSimConfig& d, double heartbeat_timeout) {
   drive::MasterConfig m;
-  for (const auto& a : d.axes)
-    m.axes.push_back({a.name, a.node, a.position_step, a.command_step, {}, {}});
+  for (const auto& a : d.axes) {
+    drive::MasterAxisConfig x;
+    x.name = a.name;
+    x.node = a.node;
+    x.position_step = a.position_step;
+    x.command_step = a.command_step;
+    m.axes.push_back(x);
+  }
   m.heartbeat_timeout = heartbeat_timeout;
   m.heartbeat_producer = d.heartbeat_period;  // what the drives would produce unconfigured
   return m;

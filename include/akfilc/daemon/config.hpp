@@ -153,4 +153,8 @@ GainLifetime simulated_gain_lifetime(const DaemonConfig& config);
 /// bus interface names, machine id).
 std::uint64_t learning_hash(const DaemonConfig& config);
 
+/// The lowest and highest position of axis j's trials (its reference and x0), in counts of
+/// 0x6064: what the drive's software position limits 0x607D must leave free.
+std::array<std::int32_t, 2> axis_travel(const DaemonConfig& config, std::size_t j);
+
 }  // namespace akfilc::daemon

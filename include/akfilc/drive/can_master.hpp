@@ -45,6 +45,8 @@ struct MasterAxisConfig {
   ExpectedIdentity identity;    ///< checked against 0x1018 at bring-up
   std::vector<SdoWrite> sdo;    ///< drive-specific writes at bring-up, each read back
   std::int8_t mode = can::canopen::kModeDriveCommand;  ///< 0x6060: what RPDO1's command is
+  /// The trials' lowest and highest position [counts], checked against 0x607D; none: unchecked.
+  std::optional<std::array<std::int32_t, 2>> travel{};
 };
 
 struct MasterConfig {

@@ -5,6 +5,7 @@
 // read back that differs) stops it with a SdoFailure that names node, object and values. The
 // run needs no allocation: the loop thread drives it, and nothing is sent to move the drive.
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -38,6 +39,11 @@ struct CommissioningStep {
   std::uint32_t mask = 0xFFFFFFFF;   ///< the bits compared; 0: nothing (a read for the record)
   bool identity = false;             ///< an identity object checked against the configuration
   std::uint16_t data_type = 0x0007;  ///< CiA 306 DataType the master reads or writes
+  /// read: how the value is judged. equal: the masked bits equal value; travel_min/_max: a
+  /// software position limit 0x607D (INTEGER32) that must not cut into the trial's travel, value
+  /// its lowest / highest position in counts (both limits 0: the drive sets none).
+  enum class Check : std::uint8_t { equal, travel_min, travel_max } check = Check::equal;
+  bool optional = false;  ///< an object the drive may lack ("no object" or "no sub-index": skip)
 };
 
 /// What the master writes to one node (node id, cycle period [s], heartbeat producer time [s]):
@@ -50,6 +56,9 @@ struct CommissioningConfig {
   std::int8_t mode = can::canopen::kModeDriveCommand;
   ExpectedIdentity identity;
   std::vector<SdoWrite> writes;
+  /// The positions the trials move through, in counts of 0x6064 (lowest, highest): checked
+  /// against the drive's software position limits 0x607D where it reports them.
+  std::optional<std::array<std::int32_t, 2>> travel;
 };
 std::vector<CommissioningStep> commissioning_plan(const CommissioningConfig& c);
 
@@ -83,6 +92,8 @@ class Commissioning {
  private:
   std::optional<can::Frame> start_step(double now) noexcept;
   std::optional<can::Frame> after_transfer(double now) noexcept;
+  std::optional<can::Frame> next_step(double now) noexcept;
+  bool check_value(const CommissioningStep& s, std::uint32_t v) noexcept;
   void fail_from_client() noexcept;
   SdoFailure base_failure() const noexcept;
 
@@ -96,6 +107,7 @@ class Commissioning {
   bool answered_ = false;  ///< the node has answered once since begin()
   SdoFailure failure_;
   std::array<std::uint32_t, 4> identity_{};
+  std::int32_t limit_min_ = 0;  ///< 0x607D:01 as read, for the check of :02
 };
 
 }  // namespace akfilc::drive

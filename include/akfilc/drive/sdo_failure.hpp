@@ -14,6 +14,7 @@ struct SdoFailure {
     aborted,   ///< the drive aborted the transfer (abort_code)
     protocol,  ///< the drive's answer broke the SDO protocol; the master aborted (abort_code)
     mismatch,  ///< the value read back (actual) is not the one written or expected
+    limit,     ///< a software position limit (actual) cuts into the trial's travel (expected)
   } kind = Kind::none;
   std::uint8_t node = 0;
   bool writing = false;  ///< the transfer that failed was a write (else a read)

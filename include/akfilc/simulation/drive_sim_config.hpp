@@ -4,6 +4,7 @@
 // data, apart from the simulator, so that the daemon's configuration can hold its simulated bus
 // without depending on the simulator or the scenario loader.
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -18,6 +19,8 @@ struct DriveAxisConfig {
   int plant_index = 0;          ///< the axis's index in the scenario (its noise stream)
   double position_step = 1e-6;  ///< metres per encoder count (0x6064)
   double command_step = 1e-5;   ///< drive-command units per count (0x2000)
+  /// Software position limits 0x607D:01/02 at power-on [counts]; both 0: none (CiA 402).
+  std::array<std::int32_t, 2> software_limits{};
   AxisPlantConfig plant;
 };
 

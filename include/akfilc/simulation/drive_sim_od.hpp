@@ -2,6 +2,7 @@
 // The object dictionary of one simulated drive node (docs/can-protocol.md, "Object dictionary
 // of the simulated drive"), and the SDO server that answers for it.
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -17,8 +18,10 @@ inline constexpr std::uint32_t kPdoNoRtr = 1U << 30;    ///< PDO COB-ID bit 30: 
 /// the node's COB-IDs.
 inline constexpr std::uint16_t kNodeIdObject = 0x2002;
 
+/// software_limits: 0x607D:01/02 at power-on [counts] (both 0: none).
 ObjectDictionary make_drive_dictionary(unsigned node, const DriveIdentity& identity,
-                                       double heartbeat_period);
+                                       double heartbeat_period,
+                                       std::array<std::int32_t, 2> software_limits = {});
 
 /// An SDO server over a dictionary: expedited and segmented transfers, one at a time, with the
 /// faults of DriveFaults::Sdo for this node.
