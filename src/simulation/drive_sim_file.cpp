@@ -42,6 +42,43 @@ std::vector<DriveFaults::Sdo> read_sdo_faults(YamlMap& faults) {
   return out;
 }
 
+namespace {
+
+// One axis of the file: its scenario plant, node id, scales and software limits.
+DriveAxisConfig read_drive_axis(YamlMap& a, const Scenario& scenario, const DriveSimConfig& c) {
+  DriveAxisConfig ax;
+  ax.name = a.string("name");
+  bool found = false;
+  for (std::size_t j = 0; j < scenario.axes.size(); ++j) {
+    if (scenario.axes[j].plant.name == ax.name) {
+      ax.plant = scenario.axes[j].plant;
+      ax.plant_index = static_cast<int>(j);
+      found = true;
+    }
+  }
+  if (!found) a.fail("name", "no axis '" + ax.name + "' in the scenario");
+  ax.node = static_cast<unsigned>(a.integer("node", 0, 1, 127));
+  if (ax.node == 0) a.fail("node", "missing (expected a CANopen node id 1..127)");
+  ax.position_step = a.number("position_step", ax.position_step, Range::positive());
+  ax.command_step = a.number("command_step", ax.command_step, Range::positive());
+  if (a.has("software_limits")) {
+    const std::vector<double> lim = a.numbers("software_limits", 2, Range{-1e3, 1e3});
+    if (lim.size() != 2 || !(lim[0] < lim[1]))
+      a.fail("software_limits", "expected [min, max] in metres, min below max");
+    for (std::size_t k = 0; k < 2; ++k)
+      ax.software_limits[k] = static_cast<std::int32_t>(std::round(lim[k] / ax.position_step));
+  }
+  for (const auto& other : c.axes) {
+    if (other.node == ax.node)
+      a.fail("node", "node id " + std::to_string(ax.node) + " is used twice");
+    if (other.name == ax.name) a.fail("name", "axis '" + ax.name + "' is listed twice");
+  }
+  a.finish();
+  return ax;
+}
+
+}  // namespace
+
 DriveSimFile load_drive_sim_config(const std::string& path) {
   YamlMap root = YamlMap::load_file(path);
   DriveSimFile out;
@@ -63,37 +100,7 @@ DriveSimFile load_drive_sim_config(const std::string& path) {
   c.first_trial = static_cast<int>(root.integer("first_trial", 0, 0, 1000000));
   auto axes = root.list("axes");
   if (axes.empty()) root.fail("axes", "missing (expected a list of axes with name and node)");
-  for (auto& a : axes) {
-    DriveAxisConfig ax;
-    ax.name = a.string("name");
-    bool found = false;
-    for (std::size_t j = 0; j < scenario.axes.size(); ++j) {
-      if (scenario.axes[j].plant.name == ax.name) {
-        ax.plant = scenario.axes[j].plant;
-        ax.plant_index = static_cast<int>(j);
-        found = true;
-      }
-    }
-    if (!found) a.fail("name", "no axis '" + ax.name + "' in the scenario");
-    ax.node = static_cast<unsigned>(a.integer("node", 0, 1, 127));
-    if (ax.node == 0) a.fail("node", "missing (expected a CANopen node id 1..127)");
-    ax.position_step = a.number("position_step", ax.position_step, Range::positive());
-    ax.command_step = a.number("command_step", ax.command_step, Range::positive());
-    if (a.has("software_limits")) {
-      const std::vector<double> lim = a.numbers("software_limits", 2, Range{-1e3, 1e3});
-      if (lim.size() != 2 || !(lim[0] < lim[1]))
-        a.fail("software_limits", "expected [min, max] in metres, min below max");
-      for (std::size_t k = 0; k < 2; ++k)
-        ax.software_limits[k] = static_cast<std::int32_t>(std::round(lim[k] / ax.position_step));
-    }
-    for (const auto& other : c.axes) {
-      if (other.node == ax.node)
-        a.fail("node", "node id " + std::to_string(ax.node) + " is used twice");
-      if (other.name == ax.name) a.fail("name", "axis '" + ax.name + "' is listed twice");
-    }
-    a.finish();
-    c.axes.push_back(ax);
-  }
+  for (auto& a : axes) c.axes.push_back(read_drive_axis(a, scenario, c));
   if (auto f = root.map("faults")) {
     DriveFaults& d = c.faults;
     d.drop_fraction = f->number("drop_fraction", 0.0, Range::half_open(0, 1));
