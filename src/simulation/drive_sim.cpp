@@ -248,8 +248,14 @@ void DriveSimulator::send_tpdo(Node& n, can::Bus& bus, double now, std::int32_t 
   std::uint16_t status = n.sm.statusword();
   if (n.homed) status |= kStatuswordHomed;
   // The reply echoes the SYNC counter, so that a late one is recognisable as late.
-  const can::Frame tpdo = co::encode(
+  can::Frame tpdo = co::encode(
       co::Tpdo1{co::NodeId(n.cfg.node), status, reported, mapped == 3 ? counter : std::uint8_t{0}});
+  // A PDO is as long as its mapping (CiA 301): with 0x2001 mapped, 7 bytes also after a SYNC
+  // without a counter (0x2001 then reads 0); a consumer discards a shorter one (python-canopen).
+  if (mapped == 3 && tpdo.dlc == co::kPdo1Dlc) {
+    tpdo.dlc = co::kPdo1Dlc + 1;
+    tpdo.data[co::kPdo1Dlc] = 0;
+  }
   if (cfg_.faults.delay_syncs > 0) {
     n.delayed.push_back(tpdo);
     if (static_cast<int>(n.delayed.size()) > cfg_.faults.delay_syncs) {

@@ -304,6 +304,30 @@ TEST(DriveProtocol, SyncCarriesTheCounterAndOnlyItsEchoIsFresh) {
   EXPECT_EQ(master.late_replies(), 1U);
 }
 
+// Found by tests/interop (python-canopen as the master): after a SYNC without a counter, from a
+// SYNC producer other than akf-ilcd, TPDO1 went out with 6 bytes although 3 objects (7 bytes)
+// were mapped, and python-canopen refused every one as shorter than its mapping.
+TEST(DriveProtocol, Tpdo1IsAsLongAsItsMappingAlsoAfterASyncWithoutCounter) {
+  namespace co = can::canopen;
+  DriveSimulator sim(default_file().config);
+  can::InMemoryBus bus;
+  auto drives = bus.connect();
+  auto wire = bus.connect();
+  sim.boot(*drives, 0.0);
+  sim.on_frame(co::encode(co::Nmt{co::NmtCommand::start, std::nullopt}), *drives, 0.0);
+  for (std::uint8_t counter : {std::uint8_t{0}, std::uint8_t{9}}) {
+    sim.on_frame(co::encode(co::Sync{counter}), *drives, 0.01);
+    int tpdos = 0;
+    for (can::Frame f; !wire->receive(f, std::chrono::nanoseconds(0));) {
+      if ((f.id & ~0x7FU) != co::kTpdo1Base) continue;  // the boot-ups
+      ++tpdos;
+      EXPECT_EQ(f.dlc, 7) << can::to_string(f);
+      EXPECT_EQ(f.data[6], counter) << can::to_string(f);
+    }
+    EXPECT_EQ(tpdos, 2) << "SYNC counter " << int(counter);
+  }
+}
+
 // The fault options that the loss and glitch tests over vcan use (akf-ilc-drive-sim --glitch,
 // --glitch-jump, --lose): several glitches in one run, an impossible jump from the true position
 // (no encoder extreme), and a burst of SYNCs whose replies never leave the drives.

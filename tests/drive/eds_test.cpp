@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <string>
 
@@ -65,6 +66,20 @@ TEST(Eds, TheShippedFileDescribesTheSimulatedDrivesDictionary) {
   EXPECT_EQ(eds.vendor_id, DriveIdentity{}.vendor_id);
   EXPECT_EQ(eds.product_code, DriveIdentity{}.product_code);
   EXPECT_EQ(eds.revision, DriveIdentity{}.revision);
+}
+
+// CiA 306 writes a node-id relative value as $NODEID+n: python-canopen (tests/interop) read the
+// bare "$NODEID" of 0x2002 as no DefaultValue at all.
+TEST(Eds, NodeIdRelativeDefaultsOfTheShippedFileAreTheNodeIdPlusANumber) {
+  std::istringstream in(slurp(kShipped));
+  const std::regex form(R"(DefaultValue=\$NODEID\+(0x[0-9A-Fa-f]+|[0-9]+))");
+  int relative = 0;
+  for (std::string line; std::getline(in, line);) {
+    if (line.find("$NODEID") == std::string::npos) continue;
+    ++relative;
+    EXPECT_TRUE(std::regex_match(line, form)) << line;
+  }
+  EXPECT_EQ(relative, 3) << "0x1400:01, 0x1800:01 and 0x2002:00 depend on the node id";
 }
 
 TEST(Eds, TheShippedFileHasEveryObjectAkfIlcdWrites) {
