@@ -29,7 +29,12 @@ add_test(NAME interop.python_canopen_master_of_drive_sim
 add_test(NAME interop.akf_ilcd_master_of_python_canopen_drive
          COMMAND ${AKFILC_INTEROP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/daemon_master_test.py
                  ${PROJECT_SOURCE_DIR} $<TARGET_FILE:akf-ilcd>)
+# ... and a write that drive refuses: Fault commissioning naming it, nothing that moves sent.
+add_test(NAME interop.akf_ilcd_refused_by_python_canopen_drive
+         COMMAND ${AKFILC_INTEROP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/daemon_master_test.py
+                 ${PROJECT_SOURCE_DIR} $<TARGET_FILE:akf-ilcd> --refused-write)
 set_tests_properties(interop.python_canopen_master_of_drive_sim
                      interop.akf_ilcd_master_of_python_canopen_drive
+                     interop.akf_ilcd_refused_by_python_canopen_drive
                      PROPERTIES LABELS "vcan;interop" SKIP_RETURN_CODE 77 TIMEOUT 120
                                 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")

@@ -7,8 +7,8 @@ own code: the PDOs as the master configured them (read from the node's dictionar
 the power state machine driven by the controlword of the RPDO, homing (controlword bit 4, rising
 edge; statusword bit 12), one step of a first-order plant per SYNC, answered with the TPDO in its
 configured mapping (the SYNC counter echoed where 0x2001 is mapped), modes of operation (0x6061
-follows 0x6060). It records what it was sent: every SDO request on the wire, every completed
-write, the controlwords, and the RPDOs between SYNCs.
+follows 0x6060); a write it is told to refuse is aborted. It records what it was sent: every
+SDO request on the wire, every completed write, the controlwords, the RPDOs between SYNCs.
 """
 
 import struct
@@ -50,12 +50,13 @@ def next_state(state, cw, previous_cw):
 
 class Cia402Peer:
     def __init__(self, canopen, network, eds, node_id, pole, gain, x0, position_step,
-                 command_step):
+                 command_step, refuse=None):
         self.canopen = canopen
         self.network = network
         self.node = canopen.LocalNode(node_id, eds)
         network.add_node(self.node)
         self.plant = (pole, gain, x0, position_step, command_step)
+        self.refuse = refuse or {}  # (index, subindex): the abort code a write of it gets
         self.lock = threading.Lock()
         self.state = "SWITCH ON DISABLED"
         self.controlword = 0
@@ -75,6 +76,8 @@ class Cia402Peer:
         self.rpdos_before_sync = []  # RPDOs received since the previous SYNC, per SYNC
         self.rpdos_since_sync = 0
         self.tpdos_sent = 0
+        self.frames = {"SYNC": 0, "RPDO": 0}  # on the bus, in any NMT state
+        self.raw_rpdos = set()  # their first 6 bytes as (controlword, drive command)
         self.homings = 0
         self.errors = []
         self.node.add_write_callback(self.on_write)
@@ -82,6 +85,7 @@ class Cia402Peer:
         network.subscribe(0x600 + node_id, self.on_sdo_request)
         network.subscribe(0x000, self.on_nmt)
         network.subscribe(0x080, self.on_sync)
+        network.subscribe(0x200 + node_id, self.on_rpdo_frame)
 
     def boot(self):
         """Boot-up (NMT Initialising), then Pre-operational, where canopen starts the heartbeat."""
@@ -102,6 +106,8 @@ class Cia402Peer:
     def on_write(self, index, subindex, od, data, **kwargs):
         value = od.decode_raw(data) if od.data_type in self.canopen.objectdictionary.NUMBER_TYPES \
             else bytes(data)
+        if (index, subindex) in self.refuse:
+            raise self.canopen.SdoAbortedError(self.refuse[(index, subindex)])
         if isinstance(value, int):
             # The EDS's limits hold for an SDO write too (CiA 301 abort codes).
             if od.max is not None and value > od.max:
@@ -132,6 +138,12 @@ class Cia402Peer:
             self.node.tpdo.read()
             self.node.rpdo[1].add_callback(self.on_rpdo)
             self.pdo_ready = True
+
+    def on_rpdo_frame(self, can_id, data, timestamp):
+        with self.lock:
+            self.frames["RPDO"] += 1
+            if len(data) >= 6:
+                self.raw_rpdos.add(struct.unpack_from("<Hi", data))
 
     def on_rpdo(self, pdo):
         values = {v.index: v.raw for v in pdo}
@@ -169,6 +181,8 @@ class Cia402Peer:
         return int(round(self.x / self.plant[3]))
 
     def on_sync(self, can_id, data, timestamp):
+        with self.lock:
+            self.frames["SYNC"] += 1
         if self.node.nmt.state != "OPERATIONAL" or not self.pdo_ready:
             return
         with self.lock:

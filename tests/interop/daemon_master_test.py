@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The real akf-ilcd as the CANopen master of a drive it did not write, over vcan0.
 
-    daemon_master_test.py SOURCE_DIR AKF_ILCD [--interface vcan0]
+    daemon_master_test.py SOURCE_DIR AKF_ILCD [--interface vcan0] [--refused-write]
 
 The drive is python-canopen's LocalNode built from the shipped EDS with the CiA 402 peer of
 cia402_peer.py (node 5, a first-order plant equal to the configured model). akf-ilcd (one axis,
@@ -9,7 +9,10 @@ DDS off, two trials of a short CSV reference) commissions it by SDO, NMT-starts 
 through the power states, runs the trials at 100 Hz and exits. Asserted: akf-ilcd's exit status
 and log; every SDO write the peer's SDO server took, in order, with its value, and every read;
 the controlwords and the power states they caused; SYNC with consecutive CiA 301 counters, each
-preceded by the master's RPDO. Exit status 77 (skip) without python-canopen, python-can or vcan0.
+preceded by the master's RPDO. With --refused-write the drive aborts the write of 0x6065:
+akf-ilcd must stop in Fault commissioning naming node, object and abort code, having started
+nothing (no NMT start, no SYNC; RPDOs only to stop). Exit status 77 (skip) without
+python-canopen, python-can or vcan0.
 """
 
 import argparse
@@ -101,6 +104,7 @@ def collapsed(seq):
 
 
 def write_files(tmp, source, interface):
+    """The reference CSV and akf-ilcd's configuration in tmp; returns the configuration."""
     ref = os.path.join(tmp, "reference.csv")
     with open(ref, "w") as f:
         f.write("x\n")
@@ -172,26 +176,17 @@ def phase(what, t0=time.monotonic()):
     print(f"[{time.monotonic() - t0:6.1f} s] {what}", flush=True)
 
 
-def main():
-    phase("started")
-    p = argparse.ArgumentParser()
-    p.add_argument("source")
-    p.add_argument("daemon")
-    p.add_argument("--interface", default="vcan0")
-    args = p.parse_args()
-    canopen = interop_env.import_canopen(args.source)
-    interop_env.require_interface(args.interface)
-    tmp = tempfile.mkdtemp(prefix="interop-daemon-", dir=os.environ.get("TEST_TMPDIR"))
+def run(args, canopen, tmp, refuse=None):
+    """akf-ilcd against the peer until it exits: its status and log, and the peer."""
     cfg = write_files(tmp, args.source, args.interface)
-
     network = canopen.Network()
     network.connect(interface="socketcan", channel=args.interface)
     eds = os.path.join(args.source, "config", "eds", "akf-ilc-drive-sim.eds")
-    peer = Cia402Peer(canopen, network, eds, NODE, POLE, GAIN, X0, POSITION_STEP, COMMAND_STEP)
+    peer = Cia402Peer(canopen, network, eds, NODE, POLE, GAIN, X0, POSITION_STEP, COMMAND_STEP,
+                      refuse)
     peer.boot()
     phase("canopen imported, the peer booted; starting akf-ilcd")
-    log_path = os.path.join(tmp, "akf-ilcd.log")
-    with open(log_path, "w+") as log_file:
+    with open(os.path.join(tmp, "akf-ilcd.log"), "w+") as log_file:
         daemon = subprocess.Popen([args.daemon, cfg], stdout=log_file, stderr=subprocess.STDOUT)
         try:
             status = daemon.wait(TIMEOUT)
@@ -206,14 +201,51 @@ def main():
     peer.stop()
     network.disconnect()
     phase("disconnected")
-
     print(log)
     print(f"peer: {len(peer.writes)} SDO writes, {len(peer.requests)} SDO requests, "
           f"controlwords {[hex(w) for w in peer.controlwords[:8]]}..., states {peer.states[:5]}, "
-          f"{len(peer.sync_counters)} SYNC, {peer.tpdos_sent} TPDO, {peer.homings} homings")
+          f"{len(peer.sync_counters)} SYNC, {peer.tpdos_sent} TPDO, {peer.homings} homings, "
+          f"frames {peer.frames}")
+    return status, log, peer
+
+
+def check_refused(c, status, log, peer):
+    """The drive refused 0x6065: Fault commissioning naming it, and nothing that moves."""
+    c.equal("akf-ilcd's exit status (Fault, on_fault: exit)", status, 3)
+    c.true("the fault names node, abort code and object",
+           re.search(r"node 5: SDO abort 0x06090030 \(.*\) writing 0x6065:00", log) is not None)
+    before = expected_writes()[:[w[:2] for w in expected_writes()].index((0x6065, 0))]
+    c.equal("SDO writes the peer's server took", peer.writes, before)
+    c.equal("NMT commands and SYNCs on the bus", (peer.nmt_commands, peer.frames["SYNC"]), ([], 0))
+    # A node not started takes no PDO (CiA 301); what was sent may only stop a drive.
+    c.true("RPDOs (controlword, command) other than quick stop or disable voltage with 0",
+           peer.raw_rpdos <= {(0x02, 0), (0x00, 0)}, f"{peer.raw_rpdos}")
+    c.equal("the power state", peer.states, ["SWITCH ON DISABLED"])
+
+
+def main():
+    phase("started")
+    p = argparse.ArgumentParser()
+    p.add_argument("source")
+    p.add_argument("daemon")
+    p.add_argument("--interface", default="vcan0")
+    p.add_argument("--refused-write", action="store_true",
+                   help="the drive refuses the write of 0x6065 (following error window)")
+    args = p.parse_args()
+    canopen = interop_env.import_canopen(args.source)
+    interop_env.require_interface(args.interface)
+    base = os.environ.get("TEST_TMPDIR") or None
+    if base:
+        os.makedirs(base, exist_ok=True)
+    tmp = tempfile.mkdtemp(prefix="interop-daemon-", dir=base)
     c = Checks()
-    check_log(c, status, log, args.interface)
-    check_peer(c, peer)
+    if args.refused_write:
+        status, log, peer = run(args, canopen, tmp, {(0x6065, 0): 0x06090030})
+        check_refused(c, status, log, peer)
+    else:
+        status, log, peer = run(args, canopen, tmp)
+        check_log(c, status, log, args.interface)
+        check_peer(c, peer)
     for f in c.failures:
         print(f"FAILED: {f}")
     print("PASSED" if not c.failures else f"{len(c.failures)} checks failed")
