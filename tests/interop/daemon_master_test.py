@@ -179,8 +179,7 @@ def phase(what, t0=time.monotonic()):
 def run(args, canopen, tmp, refuse=None):
     """akf-ilcd against the peer until it exits: its status and log, and the peer."""
     cfg = write_files(tmp, args.source, args.interface)
-    network = canopen.Network()
-    network.connect(interface="socketcan", channel=args.interface)
+    network = interop_env.connect(canopen, args.interface)
     eds = os.path.join(args.source, "config", "eds", "akf-ilc-drive-sim.eds")
     peer = Cia402Peer(canopen, network, eds, NODE, POLE, GAIN, X0, POSITION_STEP, COMMAND_STEP,
                       refuse)

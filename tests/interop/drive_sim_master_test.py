@@ -67,9 +67,7 @@ class DriveSim:
 
 
 def connect():
-    network = canopen.Network()
-    network.connect(interface="socketcan", channel=ARGS.interface)
-    return network
+    return interop_env.connect(canopen, ARGS.interface)
 
 
 class SdoClient(unittest.TestCase):

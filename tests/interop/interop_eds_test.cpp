@@ -46,9 +46,10 @@ const Dump& dump(unsigned node) {
   Dump& d = it->second;
   if (!fresh) return d;
   // No __pycache__ beside the sources (or in the read-only peer's folder).
-  const std::string cmd = std::string("PYTHONDONTWRITEBYTECODE=1 ") + AKFILC_INTEROP_PYTHON + " " +
-                          AKFILC_INTEROP_DIR + "/od_dump.py " + AKFILC_SOURCE_DIR + " " + kShipped +
-                          " " + std::to_string(node);
+  const auto q = [](const std::string& s) { return "'" + s + "' "; };
+  const std::string cmd = "PYTHONDONTWRITEBYTECODE=1 " + q(AKFILC_INTEROP_PYTHON) +
+                          q(std::string(AKFILC_INTEROP_DIR) + "/od_dump.py") +
+                          q(AKFILC_SOURCE_DIR) + q(kShipped) + std::to_string(node);
   FILE* p = popen(cmd.c_str(), "r");
   if (p == nullptr) return d;
   std::array<char, 4096> buf{};

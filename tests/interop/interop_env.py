@@ -42,3 +42,18 @@ def import_canopen(source_dir):
 def require_interface(name):
     if not os.path.exists(f"/sys/class/net/{name}"):
         skip(f"no {name}: run through tools/vcan-vm")
+
+
+def connect(canopen, interface):
+    """A canopen Network on the SocketCAN interface, its socket buffer as large as candump's in
+    the vcan tests (8 MiB): a stalled VM then delays this reader's frames instead of dropping them.
+    """
+    import socket
+    network = canopen.Network()
+    network.connect(interface="socketcan", channel=interface)
+    rcvbufforce = getattr(socket, "SO_RCVBUFFORCE", 33)  # Linux's, which Python does not name
+    try:
+        network.bus.socket.setsockopt(socket.SOL_SOCKET, rcvbufforce, 8 << 20)
+    except PermissionError:  # not root: as large as net.core.rmem_max allows
+        network.bus.socket.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 << 20)
+    return network
