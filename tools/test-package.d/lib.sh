@@ -28,6 +28,14 @@ timed() {
     'BEGIN { printf "  %-44s %7.1f s", l, b - a }')")
   return "$rc"
 }
+# since LABEL: records the time since the previous since (or since lib.sh was read) as LABEL.
+since_t=$(now)
+since() {
+  local t
+  t=$(now)
+  timings+=("$(awk -v a="$since_t" -v b="$t" -v l="$1" 'BEGIN { printf "  %-44s %7.1f s", l, b - a }')")
+  since_t=$t
+}
 # show_fail LOG WHAT: the end of LOG, then fail naming WHAT.
 show_fail() {
   tail -n 40 "$1" >&2

@@ -3,6 +3,7 @@
 # the daemon refuses (exit 2) is not restarted; READY=1 and STATUS= reach systemd; the hardening
 # leaves it CAN, DDS, SCHED_FIFO and locked memory; a stalled loop is killed by the watchdog,
 # restarted, and resumes its learned state; `systemctl stop` ends it cleanly, the state on disk.
+# It leaves akf-ilcd running, for dpkg -r, and $sim.
 
 svc=akf-ilcd.service
 sim=akf-ilc-drive-sim.service
@@ -104,13 +105,16 @@ service_start() {
   scheck "memory locked (VmLck > 0)" memory_locked
 }
 
-# run_trials N NEXT: `akf-ilc-ctl start N` over DDS, then wait for "finished (next trial NEXT)".
+# run_trials N NEXT: `akf-ilc-ctl start N` over DDS, then wait for the daemon's "state Finished
+# (trial NEXT)" (STATUS= then says either that or the last trial's line, whichever came last).
+# A trial the VM's stalls spoil is not learned from but still counted and persisted.
 run_trials() {
   scheck "akf-ilc-ctl start $1: the command over DDS is accepted" \
     akf-ilc-ctl --timeout 30 start "$1"
-  timed "$1 trials on the simulated drives" wait_for 240 has StatusText "finished (next trial $2)" ||
-    service_fail "STATUS= finished (next trial $2)"
-  echo "  ok    STATUS= finished (next trial $2)"
+  timed "$1 trial(s) on the simulated drives" \
+    wait_for 240 journal_has "state Finished (trial $2)" ||
+    service_fail "journal: state Finished (trial $2)"
+  echo "  ok    journal: state Finished (trial $2)"
 }
 
 service_watchdog() {
@@ -136,7 +140,13 @@ service_stop() {
     journal_has "the state on disk resumes at trial 3"
   scheck "the state file in $state_dir is $user's" \
     test -n "$(find "$state_dir" -type f -user "$user")"
-  systemctl stop "$sim"
+}
+
+# Running again for dpkg -r, whose prerm must stop it (in-vm checks that).
+service_start_again() {
+  echo "test-package: systemctl start $svc again, for dpkg -r"
+  timed "systemctl start (again)" systemctl start "$svc" || service_fail "systemctl start $svc"
+  scheck "STATUS= drives enabled, at trial 3" status_is "drives enabled, at trial 3"
 }
 
 service_checks() {
@@ -146,4 +156,5 @@ service_checks() {
   service_watchdog
   run_trials 1 3
   service_stop
+  service_start_again
 }
