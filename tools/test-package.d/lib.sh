@@ -17,15 +17,17 @@ check() {
 }
 now() { date +%s.%N; }
 declare -a timings=()
+# record LABEL T0 T1: a line of the closing table, T1 - T0 seconds.
+record() {
+  timings+=("$(awk -v a="$2" -v b="$3" -v l="$1" 'BEGIN { printf "  %-44s %7.1f s", l, b - a }')")
+}
 # timed LABEL COMMAND...: runs COMMAND and records how long it took for the closing table.
 timed() {
-  local label=$1 t0 t1 rc=0
+  local label=$1 t0 rc=0
   shift
   t0=$(now)
   "$@" || rc=$?
-  t1=$(now)
-  timings+=("$(awk -v a="$t0" -v b="$t1" -v l="$label" \
-    'BEGIN { printf "  %-44s %7.1f s", l, b - a }')")
+  record "$label" "$t0" "$(now)"
   return "$rc"
 }
 # since LABEL: records the time since the previous since (or since lib.sh was read) as LABEL.
@@ -33,7 +35,7 @@ since_t=$(now)
 since() {
   local t
   t=$(now)
-  timings+=("$(awk -v a="$since_t" -v b="$t" -v l="$1" 'BEGIN { printf "  %-44s %7.1f s", l, b - a }')")
+  record "$1" "$since_t" "$t"
   since_t=$t
 }
 # show_fail LOG WHAT: the end of LOG, then fail naming WHAT.
