@@ -150,8 +150,9 @@ class Cia402Peer:
         with self.lock:
             self.rpdos_since_sync += 1
             cw = values.get(0x6040, self.controlword)
-            if 0x2000 in values:
-                self.command = values[0x2000]
+            for command in (0x607A, 0x2000):  # target position (csp), drive command (raw)
+                if command in values:
+                    self.command = values[command]
             if cw != self.controlword or not self.controlwords:
                 self.controlwords.append(cw)
             previous, self.controlword = self.controlword, cw

@@ -28,8 +28,10 @@ import interop_env
 from cia402_peer import Cia402Peer, wait_until
 
 NODE = 5
-POLE, GAIN, X0 = 0.9324, 0.000691, 0.0  # the model below: Gx(z) = 0.000691 / (z - 0.9324)
-POSITION_STEP, COMMAND_STEP = 1.0e-6, 1.0e-5
+# The drive in cyclic synchronous position (csp): its closed loop from the target position 0x607A
+# to 0x6064 has unit static gain, Gx(z) = 0.0676 / (z - 0.9324), and both are in position units.
+POLE, GAIN, X0 = 0.9324, 0.0676, 0.0
+POSITION_STEP = COMMAND_STEP = 1.0e-6
 SAMPLES, TRIALS, PERIOD = 100, 2, 0.01
 TIMEOUT = 90.0  # s for the whole run: about 3 s of trials, far below in the VM too
 
@@ -39,9 +41,9 @@ state_dir: {state}
 axes:
   - name: X
     node: {node}
+    mode: csp
     position_step: {position_step}
-    command_step: {command_step}
-    u_max: 1000
+    u_max: 1.0
     following_error_max: 0.3
     max_step: 0.01
     x0: {x0}
@@ -77,11 +79,11 @@ def expected_writes():
     """What akf-ilcd commissions (docs/configuration.md), in its order, as (index, sub, value)."""
     rpdo, tpdo = 0x200 + NODE, 0x180 + NODE
     w = [(0x1400, 1, rpdo | 1 << 31), (0x1400, 2, 1), (0x1600, 0, 0), (0x1600, 1, 0x60400010),
-         (0x1600, 2, 0x20000020), (0x1600, 0, 2), (0x1400, 1, rpdo)]
+         (0x1600, 2, 0x607A0020), (0x1600, 0, 2), (0x1400, 1, rpdo)]
     w += [(0x1800, 1, tpdo | 1 << 31), (0x1800, 2, 1), (0x1A00, 0, 0), (0x1A00, 1, 0x60410010),
           (0x1A00, 2, 0x60640020), (0x1A00, 3, 0x20010008), (0x1A00, 0, 3), (0x1800, 1, tpdo)]
     w += [(0x1006, 0, 10000), (0x60C2, 1, 1), (0x60C2, 2, -2), (0x1017, 0, 100),
-          (0x6065, 0, 2000), (0x6072, 0, 1500), (0x6060, 0, -1)]
+          (0x6065, 0, 2000), (0x6072, 0, 1500), (0x6060, 0, 8)]
     return w
 
 
