@@ -45,13 +45,19 @@ class Plan {
     return type == kU32 || type == kI32 ? 4 : type == kU16 ? 2 : 1;
   }
   // CiA 301 7.5.2.36/38: the PDO invalid, its mapping emptied, filled, counted, the PDO valid.
-  void pdo(std::uint16_t comm, std::uint32_t cob_id, std::initializer_list<std::uint32_t> entries) {
+  // `optional`: an entry a drive may not have (refused as not mappable or absent: left out,
+  // and the count written after it is one less).
+  void pdo(std::uint16_t comm, std::uint32_t cob_id, std::initializer_list<std::uint32_t> entries,
+           std::uint32_t optional = 0) {
     const auto map = static_cast<std::uint16_t>(comm + 0x200);
     write(comm, 1, kU32, cob_id | kPdoInvalid, ~kPdoNoRtr);
     write(comm, 2, kU8, kSynchronous);
     write(map, 0, kU8, 0);
     std::uint8_t k = 0;
-    for (std::uint32_t e : entries) write(map, ++k, kU32, e);
+    for (std::uint32_t e : entries) {
+      write(map, ++k, kU32, e);
+      steps.back().optional = e == optional;
+    }
     write(map, 0, kU8, k);
     write(comm, 1, kU32, cob_id, ~kPdoNoRtr);
   }
@@ -84,7 +90,9 @@ std::vector<CommissioningStep> commissioning_plan(const CommissioningConfig& c) 
     p.read(0x1018, k, kU32, e.value_or(0), e ? 0xFFFFFFFFU : 0U, true);
   }
   p.pdo(0x1400, co::kRpdo1Base + c.node, {0x60400010, co::command_mapping(c.mode)});
-  p.pdo(0x1800, co::kTpdo1Base + c.node, {0x60410010, 0x60640020, 0x20010008});
+  // The sample SYNC counter 0x2001 is this project's own object: a drive without it sends
+  // 6 bytes, which the master accepts (canopen.hpp).
+  p.pdo(0x1800, co::kTpdo1Base + c.node, {0x60410010, 0x60640020, 0x20010008}, 0x20010008);
   p.write(0x1006, 0, kU32, static_cast<std::uint32_t>(std::llround(c.period * 1e6)));
   std::uint8_t value = 0;
   std::int8_t index = 0;
@@ -113,6 +121,7 @@ void Commissioning::begin(double now) noexcept {
   answered_ = false;
   failure_ = {};
   limit_min_ = 0;
+  skipped_entries_ = 0;
   client_.reset();
 }
 
@@ -120,7 +129,7 @@ std::optional<can::Frame> Commissioning::start_step(double now) noexcept {
   const CommissioningStep& s = plan_[at_];
   started_ = true;
   if (s.op == Op::write && !reading_back_)
-    return client_.download_value(s.index, s.subindex, s.value, s.size, now);
+    return client_.download_value(s.index, s.subindex, value_of(s), s.size, now);
   return client_.upload(s.index, s.subindex, now);
 }
 
@@ -180,9 +189,13 @@ std::optional<can::Frame> Commissioning::on_response(const co::Sdo& s, double no
   if (client_.status() == SdoClient::Status::failed) {
     const std::uint32_t code = client_.abort_code();
     namespace ac = co::sdo_abort_code;
-    if (plan_[at_].optional && client_.error() == SdoError::aborted &&
-        (code == ac::kNoObject || code == ac::kNoSubindex))
-      return next_step(now);  // the drive has no such object: nothing to check
+    const CommissioningStep& st = plan_[at_];
+    const bool absent = code == ac::kNoObject || code == ac::kNoSubindex ||
+                        (st.op == Op::write && code == ac::kNotMappable);
+    if (st.optional && client_.error() == SdoError::aborted && absent) {
+      if (st.op == Op::write) ++skipped_entries_;  // a mapping entry left out
+      return next_step(now);                       // the drive has no such object
+    }
     fail_from_client();
     return out;
   }
@@ -208,7 +221,7 @@ bool Commissioning::check_value(const CommissioningStep& s, std::uint32_t v) noe
   bool ok = true;
   SdoFailure::Kind kind = SdoFailure::Kind::mismatch;
   if (s.check == C::equal) {
-    ok = ((v ^ s.value) & s.mask & size_mask(s.size)) == 0;
+    ok = ((v ^ value_of(s)) & s.mask & size_mask(s.size)) == 0;
   } else if (s.check == C::travel_min) {
     limit_min_ = signed_v;  // judged with the maximum: both 0 means no limits
   } else {
@@ -231,7 +244,7 @@ bool Commissioning::check_value(const CommissioningStep& s, std::uint32_t v) noe
   if (ok) return true;
   failure_ = base_failure();
   failure_.kind = kind;
-  failure_.expected = s.value;
+  failure_.expected = value_of(s);
   failure_.actual = v;
   failure_.mask = s.mask & size_mask(s.size);
   failure_.identity = s.identity;
@@ -239,7 +252,18 @@ bool Commissioning::check_value(const CommissioningStep& s, std::uint32_t v) noe
   return false;
 }
 
+bool Commissioning::is_mapping_count(const CommissioningStep& s) noexcept {
+  const bool mapping =
+      (s.index >= 0x1600 && s.index < 0x1800) || (s.index >= 0x1A00 && s.index < 0x1C00);
+  return mapping && s.subindex == 0 && s.op == Op::write && s.value != 0;
+}
+
+std::uint32_t Commissioning::value_of(const CommissioningStep& s) const noexcept {
+  return is_mapping_count(s) ? s.value - skipped_entries_ : s.value;
+}
+
 std::optional<can::Frame> Commissioning::next_step(double now) noexcept {
+  if (is_mapping_count(plan_[at_])) skipped_entries_ = 0;  // the next PDO starts afresh
   ++at_;
   reading_back_ = false;
   if (at_ == plan_.size()) {

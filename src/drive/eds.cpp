@@ -186,6 +186,7 @@ void check_mapped(const Eds& eds, const CommissioningStep& s, std::vector<std::s
   const unsigned bits = s.value & 0xFFU;
   const std::string what = object_label(s.index, s.subindex) + " maps " + object_label(index, sub);
   const EdsObject* o = eds.find(index, sub);
+  if (o == nullptr && s.optional) return;  // left out of the mapping at bring-up
   if (o == nullptr) {
     out.push_back(what + ", which is not in the EDS");
   } else if (!o->pdo_mapping) {

@@ -105,6 +105,21 @@ TEST(Commissioning, CspMapsTheTargetPositionAndRunsModeEight) {
   }
 }
 
+TEST(Commissioning, ASampleCounterTheDriveCannotMapIsLeftOutOfTpdo1) {
+  DriveSimConfig sim = sim_config();
+  sim.faults.sdo.push_back({DriveFaults::Sdo::Kind::abort, sim.axes[1].node, 0x1A00, 3,
+                            co::sdo_abort_code::kNotMappable});
+  Bench b(sim);
+  ASSERT_EQ(b.bring_up(10.0), CanMaster::BringUp::done) << why(b.master());
+  EXPECT_EQ(b.sim().dictionary(0).get(0x1A00, 0), 3) << "node 1 has the counter";
+  EXPECT_EQ(b.sim().dictionary(1).get(0x1A00, 0), 2) << "node 2: 6 bytes, no counter";
+  EXPECT_EQ(b.sim().dictionary(1).get(0x1600, 0), 2) << "RPDO1 untouched";
+  // Refused otherwise (another abort), it is a failure like any other.
+  sim.faults.sdo.back().value = co::sdo_abort_code::kReadOnly;
+  Bench c(sim);
+  EXPECT_EQ(c.bring_up(10.0), CanMaster::BringUp::failed);
+}
+
 TEST(Commissioning, ConfiguresEveryObjectBeforeAnythingMoves) {
   DriveSimConfig sim = sim_config();
   MasterConfig m = test::master_config(sim, 0.5);

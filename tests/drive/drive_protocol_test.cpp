@@ -94,6 +94,42 @@ TEST(DriveProtocol, CspTrialsMoveThePlantByTheTargetPositionBitForBit) {
   EXPECT_FALSE(master.faulted());
 }
 
+// A drive without the sample SYNC counter 0x2001 (this project's own object) refuses it in the
+// TPDO1 mapping: the master maps 6 bytes instead, and the trials run as before.
+TEST(DriveProtocol, ADriveWithoutTheSampleCounterRunsOnSixByteTpdos) {
+  DriveSimFile file = default_file();
+  file.config.faults.sdo.push_back({DriveFaults::Sdo::Kind::abort, file.config.axes[0].node, 0x1A00,
+                                    3, can::canopen::sdo_abort_code::kNotMappable});
+  can::InMemoryBus bus(8192);  // the spy keeps every frame of both trials
+  auto ep = bus.connect();
+  auto spy = bus.connect();
+  SimThread drives(bus, file.config);
+  CanMaster master(*ep, test::master_config(file.config, 0.5));
+  ASSERT_TRUE(master.bring_up(0.01, 5.0)) << describe(master.fault().sdo);
+  std::vector<test::TrialCounts> trials;
+  ASSERT_TRUE(test::run_trials(master, 2, 200, 0.0005, 1.0, trials))
+      << to_string(master.fault().fault);
+  for (int i = 0; i < 2; ++i) {
+    for (std::size_t j = 0; j < 2; ++j) {
+      EXPECT_EQ(trials[i][j], test::offline_trial(file.config.axes[j], file.config.seed, i,
+                                                  static_cast<int>(j), 200))
+          << "trial " << i << " axis " << j;
+    }
+  }
+  std::size_t six = 0, seven = 0;
+  can::Frame f;
+  while (!spy->receive(f, std::chrono::nanoseconds(0))) {
+    const can::canopen::DecodeResult r = can::canopen::decode(f);
+    const auto* t = r.get<can::canopen::Tpdo1>();
+    if (t == nullptr) continue;
+    const bool first = t->node.value() == file.config.axes[0].node;
+    ++(first ? six : seven);
+    EXPECT_EQ(f.dlc, first ? 6U : 7U) << can::to_string(f);
+  }
+  EXPECT_GE(six, 402U) << "node 1 answered every SYNC, in 6 bytes";
+  EXPECT_GE(seven, 402U);
+}
+
 TEST(DriveProtocol, BringUpReachesOperationEnabledAndQuickStopDisables) {
   const DriveSimFile file = default_file();
   can::InMemoryBus bus(1024);

@@ -43,7 +43,9 @@ struct CommissioningStep {
   /// software position limit 0x607D (INTEGER32) that must not cut into the trial's travel, value
   /// its lowest / highest position in counts (both limits 0: the drive sets none).
   enum class Check : std::uint8_t { equal, travel_min, travel_max } check = Check::equal;
-  bool optional = false;  ///< an object the drive may lack ("no object" or "no sub-index": skip)
+  /// An object the drive may lack: a read answered "no object" or "no sub-index", or a mapping
+  /// entry refused as not mappable, is skipped.
+  bool optional = false;
 };
 
 /// What the master writes to one node (node id, cycle period [s], heartbeat producer time [s]):
@@ -94,6 +96,9 @@ class Commissioning {
   std::optional<can::Frame> after_transfer(double now) noexcept;
   std::optional<can::Frame> next_step(double now) noexcept;
   bool check_value(const CommissioningStep& s, std::uint32_t v) noexcept;
+  /// The number of mapped objects written after entries were left out, else the step's value.
+  std::uint32_t value_of(const CommissioningStep& s) const noexcept;
+  static bool is_mapping_count(const CommissioningStep& s) noexcept;
   void fail_from_client() noexcept;
   SdoFailure base_failure() const noexcept;
 
@@ -107,7 +112,8 @@ class Commissioning {
   bool answered_ = false;  ///< the node has answered once since begin()
   SdoFailure failure_;
   std::array<std::uint32_t, 4> identity_{};
-  std::int32_t limit_min_ = 0;  ///< 0x607D:01 as read, for the check of :02
+  std::int32_t limit_min_ = 0;        ///< 0x607D:01 as read, for the check of :02
+  std::uint8_t skipped_entries_ = 0;  ///< optional mapping entries the drive refused, this PDO
 };
 
 }  // namespace akfilc::drive
