@@ -131,3 +131,21 @@ TEST(DaemonConfig, APlaceholderAnywhereIsRefusedWithItsKeyAndLine) {
   }
   fs::remove_all(dir);
 }
+
+// YAML anchors let a node contain itself (libFuzzer found `axes: &a [*a]`): an endless nesting
+// that the placeholder walk must refuse instead of recursing until the stack overflows.
+TEST(DaemonConfig, ANodeThatContainsItselfIsRefusedNotACrash) {
+  const std::string dir = temp_dir();
+  const std::string path = dir + "/cycle.yaml";
+  std::ofstream(path) << "machine_id: m\naxes: &a [*a]\n";
+  try {
+    (void)load_daemon_config(path);
+    FAIL() << "loaded";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.file(), path);
+    EXPECT_EQ(e.line(), 2) << e.what();
+    EXPECT_NE(std::string(e.what()).find("nested more than 64 levels deep"), std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(dir);
+}
