@@ -217,39 +217,41 @@ std::optional<can::Frame> Commissioning::after_transfer(double now) noexcept {
 
 bool Commissioning::check_value(const CommissioningStep& s, std::uint32_t v) noexcept {
   using C = CommissioningStep::Check;
-  const auto signed_v = static_cast<std::int32_t>(v);
-  bool ok = true;
-  SdoFailure::Kind kind = SdoFailure::Kind::mismatch;
-  if (s.check == C::equal) {
-    ok = ((v ^ value_of(s)) & s.mask & size_mask(s.size)) == 0;
-  } else if (s.check == C::travel_min) {
-    limit_min_ = signed_v;  // judged with the maximum: both 0 means no limits
-  } else {
-    kind = SdoFailure::Kind::limit;
-    const auto lowest = static_cast<std::int32_t>(plan_[at_ - 1].value);
-    const auto highest = static_cast<std::int32_t>(s.value);
-    if (limit_min_ != 0 || signed_v != 0) {
-      if (limit_min_ > lowest) {
-        failure_ = base_failure();
-        failure_.subindex = 1;
-        failure_.kind = kind;
-        failure_.expected = static_cast<std::uint32_t>(lowest);
-        failure_.actual = static_cast<std::uint32_t>(limit_min_);
-        status_ = Status::failed;
-        return false;
-      }
-      ok = signed_v >= highest;
-    }
+  if (s.check == C::travel_min) {
+    limit_min_ = static_cast<std::int32_t>(v);  // judged with the maximum: both 0 means none
+    return true;
   }
-  if (ok) return true;
+  if (s.check == C::travel_max) return check_travel(s, static_cast<std::int32_t>(v));
+  const std::uint32_t mask = s.mask & size_mask(s.size);
+  if (((v ^ value_of(s)) & mask) == 0) return true;
+  fail_value(SdoFailure::Kind::mismatch, s.subindex, value_of(s), v, mask);
+  failure_.identity = s.identity;
+  return false;
+}
+
+bool Commissioning::check_travel(const CommissioningStep& s, std::int32_t max) noexcept {
+  if (limit_min_ == 0 && max == 0) return true;  // the drive sets no limits
+  const auto lowest = static_cast<std::int32_t>(plan_[at_ - 1].value);
+  const auto highest = static_cast<std::int32_t>(s.value);
+  if (limit_min_ > lowest) {
+    fail_value(SdoFailure::Kind::limit, 1, static_cast<std::uint32_t>(lowest),
+               static_cast<std::uint32_t>(limit_min_), 0xFFFFFFFFU);
+    return false;
+  }
+  if (max >= highest) return true;
+  fail_value(SdoFailure::Kind::limit, 2, s.value, static_cast<std::uint32_t>(max), 0xFFFFFFFFU);
+  return false;
+}
+
+void Commissioning::fail_value(SdoFailure::Kind kind, std::uint8_t subindex, std::uint32_t expected,
+                               std::uint32_t actual, std::uint32_t mask) noexcept {
   failure_ = base_failure();
   failure_.kind = kind;
-  failure_.expected = value_of(s);
-  failure_.actual = v;
-  failure_.mask = s.mask & size_mask(s.size);
-  failure_.identity = s.identity;
+  failure_.subindex = subindex;
+  failure_.expected = expected;
+  failure_.actual = actual;
+  failure_.mask = mask;
   status_ = Status::failed;
-  return false;
 }
 
 bool Commissioning::is_mapping_count(const CommissioningStep& s) noexcept {

@@ -132,7 +132,7 @@ TEST(DaemonConfig, APlaceholderAnywhereIsRefusedWithItsKeyAndLine) {
   fs::remove_all(dir);
 }
 
-// YAML anchors let a node contain itself (libFuzzer found `axes: &a [*a]`): an endless nesting
+// YAML anchors let a node contain itself (`axes: &a [*a]`): an endless nesting
 // that the placeholder walk must refuse instead of recursing until the stack overflows.
 TEST(DaemonConfig, ANodeThatContainsItselfIsRefusedNotACrash) {
   const std::string dir = temp_dir();

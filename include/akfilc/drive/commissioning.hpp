@@ -96,6 +96,9 @@ class Commissioning {
   std::optional<can::Frame> after_transfer(double now) noexcept;
   std::optional<can::Frame> next_step(double now) noexcept;
   bool check_value(const CommissioningStep& s, std::uint32_t v) noexcept;
+  bool check_travel(const CommissioningStep& s, std::int32_t max) noexcept;
+  void fail_value(SdoFailure::Kind kind, std::uint8_t subindex, std::uint32_t expected,
+                  std::uint32_t actual, std::uint32_t mask) noexcept;
   /// The number of mapped objects written after entries were left out, else the step's value.
   std::uint32_t value_of(const CommissioningStep& s) const noexcept;
   static bool is_mapping_count(const CommissioningStep& s) noexcept;
