@@ -16,6 +16,9 @@ axes:
     following_error_max: MEASURE metres of following error before a quick stop (a few mm at first)
     max_step: 0.01                 # m per sample: above the reference's fastest step (6.3 mm on X)
     x0: MEASURE the homed position in metres; the reference must start there (the paper's 0.0)
+    homing:                        # CiA 402 homing mode 6 before every trial (can-protocol.md)
+      method: MEASURE the drive's homing method 0x6098 that ends at x0 (e.g. 19-30, a home switch)
+      timeout: 30                  # s: the slowest homing, from the far end of the travel
     model:                         # identify the axis in csp (set-point steps at trial.period)
       # y(k+1) = a y(k) + b u(k), u the target position: numerator [b], denominator [1, -a];
       # stable (|a| < 1); a servo loop with integral action has b / (1 - a) close to 1.
@@ -32,6 +35,9 @@ axes:
     following_error_max: MEASURE metres of following error before a quick stop
     max_step: 0.01
     x0: MEASURE the homed position in metres (the paper reference's Y starts at 0.02)
+    homing:                        # CiA 402 homing mode 6 before every trial (can-protocol.md)
+      method: MEASURE the drive's homing method 0x6098 that ends at x0 (e.g. 19-30, a home switch)
+      timeout: 30                  # s: the slowest homing, from the far end of the travel
     model:                         # as X's
       numerator: MEASURE the identified numerator [b] (a list)
       denominator: MEASURE the identified denominator [1, -a] (a list)

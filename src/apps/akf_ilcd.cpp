@@ -25,6 +25,7 @@
 #include "akfilcd/state.hpp"
 #include "akfilcd/summary.hpp"
 #include <akfilc/daemon/controller.hpp>
+#include <akfilc/runtime/realtime.hpp>
 #include <akfilc/service/notifier.hpp>
 
 #ifndef AKFILC_VERSION
@@ -81,8 +82,13 @@ int main(int argc, char** argv) {
   }
   // Signals are taken by the main thread alone (sigtimedwait); every thread inherits the mask.
   const sigset_t signals = take_signals();
+  // Before any thread starts: all but the loop (and the in-process drives) inherit it.
+  const bool kept_off = runtime::keep_off_cpu(cfg.realtime.cpu);
   const auto log = make_logger(cfg.logging.level);
   log_start(cfg, opts.config_path, AKFILC_VERSION);
+  if (kept_off)
+    spdlog::info("realtime.cpu {}: the loop's CPU; the daemon's other threads run elsewhere",
+                 cfg.realtime.cpu);
   const OpenedState state = open_state(cfg, opts.reset_learning);
   const int rc = state.exit_code != 0 ? state.exit_code : run(cfg, opts, state, signals);
   spdlog::shutdown();

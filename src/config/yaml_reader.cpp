@@ -87,6 +87,11 @@ bool YamlMap::has(const std::string& key) const {
   return n[key].IsDefined() && !n[key].IsNull();
 }
 
+bool YamlMap::is_map(const std::string& key) const {
+  const YAML::Node& n = node_;
+  return n[key].IsDefined() && n[key].IsMap();
+}
+
 YAML::Node YamlMap::get(const std::string& key) {
   used_.insert(key);
   const YAML::Node& n = node_;  // the const operator[] never inserts a key

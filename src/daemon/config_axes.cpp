@@ -207,6 +207,7 @@ const AxisField kAxisFields[] = {
      },
      nullptr},
     {"x0", read_x0, [](Canonical& s, const AxisConfig& ax) { s.number("x0", ax.x0); }},
+    {"homing", [](YamlMap& a, AxisConfig& ax, AxisReading&) { read_axis_homing(a, ax); }, nullptr},
     {"model", read_axis_model, hash_model},
     {"identity", [](YamlMap& a, AxisConfig& ax, AxisReading&) { read_axis_commissioning(a, ax); },
      nullptr},

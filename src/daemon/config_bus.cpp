@@ -59,6 +59,7 @@ void read_faults(YamlMap& f, drive::DriveFaults& d, Reading& r) {
     g.finish();
   }
   d.sdo = drive::read_sdo_faults(f);
+  d.homing = drive::read_homing_fault(f);
   f.finish();
 }
 

@@ -58,7 +58,7 @@ drive::SdoWrite read_write(YamlMap& w) {
       static_cast<std::uint32_t>(v) & (t->size == 4 ? 0xFFFFFFFFU : (1U << (8 * t->size)) - 1);
   // The objects akf-ilcd configures itself: a second write would undo or fight its own.
   if ((out.index >= 0x1400 && out.index < 0x1C00) || out.index == 0x1006 || out.index == 0x1017 ||
-      out.index == 0x1018 || out.index == 0x6060 || out.index == 0x60C2) {
+      out.index == 0x1018 || out.index == 0x6060 || out.index == 0x60C2 || out.index == 0x6098) {
     w.fail("index",
            "akf-ilcd configures this object itself at bring-up (docs/configuration.md, "
            "\"Commissioning\"); it cannot be listed under sdo");
@@ -90,6 +90,39 @@ void read_axis_commissioning(YamlMap& a, AxisConfig& ax) {
   }
 }
 
+// `homing: edge` (the default), or {method, timeout, speed}: CiA 402 homing mode by method.
+void read_axis_homing(YamlMap& a, AxisConfig& ax) {
+  if (!a.has("homing")) return;
+  if (!a.is_map("homing")) {
+    (void)a.choice("homing", "edge", {"edge"});
+    return;
+  }
+  YamlMap h = *a.map("homing");
+  drive::HomingConfig& c = ax.homing;
+  c.kind = drive::HomingConfig::Kind::method;
+  if (!h.has("method"))
+    h.fail("method", "missing (expected the CiA 402 homing method 0x6098, e.g. 19 or 37)");
+  const long m = h.integer("method", 0, -128, 127);
+  // CiA 402-2 10.5: 1-35 and 37 are the profile's; -128..-1 the manufacturer's; 0 is none.
+  if (m == 0 || m == 36 || m > 37) {
+    h.fail("method", "is " + std::to_string(m) +
+                         ": not a homing method (1-35 and 37 are CiA 402's, -128..-1 the "
+                         "manufacturer's; for none, leave homing out or write homing: edge)");
+  }
+  c.method = static_cast<std::int8_t>(m);
+  c.timeout = h.number("timeout", c.timeout, Range{0.0, 600.0, true, false});
+  if (h.has("speed")) {
+    const double v = h.number("speed", Range{0.0, 1e3, true, false});
+    const double counts = std::round(v / ax.position_step);
+    if (!(counts >= 1.0 && counts <= 4294967295.0)) {
+      h.fail("speed", "is " + format(v) + " m/s, " + format(counts) +
+                          " counts/s at this position_step: 0x6099:01 holds 1..4294967295");
+    }
+    c.speed = static_cast<std::uint32_t>(counts);
+  }
+  h.finish();
+}
+
 namespace {
 
 void check_identity(const drive::Eds& eds, const AxisConfig& ax, std::vector<std::string>& out) {
@@ -119,8 +152,14 @@ void check_eds(Reading& r, const DaemonConfig& c) {
     cc.writes = ax.sdo;
     cc.mode = static_cast<std::int8_t>(ax.mode);
     cc.travel = axis_travel(c, j);
-    std::vector<std::string> problems =
-        drive::check_against_eds(eds, drive::commissioning_plan(cc));
+    cc.position_step = ax.position_step;
+    std::vector<drive::CommissioningStep> plan;
+    cc.homing = ax.homing;
+    if (ax.homing.kind == drive::HomingConfig::Kind::method)
+      plan = drive::mode_switch_plan(can::canopen::kModeHoming);  // before each trial
+    const std::vector<drive::CommissioningStep> bring_up = drive::commissioning_plan(cc);
+    plan.insert(plan.end(), bring_up.begin(), bring_up.end());
+    std::vector<std::string> problems = drive::check_against_eds(eds, plan);
     check_identity(eds, ax, problems);
     if (problems.empty()) continue;
     std::string what = ax.eds + ": ";

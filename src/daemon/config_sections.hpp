@@ -69,6 +69,7 @@ void read_bus(Reading& r, DaemonConfig& c);
 void read_axes(Reading& r, DaemonConfig& c);
 /// An axis's identity and sdo keys (config_commissioning.cpp).
 void read_axis_commissioning(YamlMap& a, AxisConfig& ax);
+void read_axis_homing(YamlMap& a, AxisConfig& ax);
 /// Every axis's EDS against what akf-ilcd will read and write (once the period is known).
 void check_eds(Reading& r, const DaemonConfig& c);
 void read_trial(Reading& r, DaemonConfig& c);

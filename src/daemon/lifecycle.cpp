@@ -52,6 +52,12 @@ const char* to_string(FaultReason r) noexcept {
       return "CAN bus error-passive";
     case FaultReason::commissioning:
       return "drive commissioning by SDO failed";
+    case FaultReason::homing_error:
+      return "homing error";
+    case FaultReason::homing_timeout:
+      return "homing timeout";
+    case FaultReason::homing_mode:
+      return "homing mode switch failed";
   }
   return "?";
 }

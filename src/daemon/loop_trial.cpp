@@ -21,13 +21,24 @@ void TrialLoop::begin_trial() noexcept {
     k_valid_[j] = 0;
   }
   enter(Phase::homing);
-  master_.home(static_cast<double>(runtime::monotonic_ns()) * 1e-9);
-  home_sent_ns_ = runtime::monotonic_ns();  // after the sends
+  const std::int64_t now_ns = runtime::monotonic_ns();
+  master_.begin_homing(static_cast<double>(now_ns) * 1e-9);
+  homed_ = false;
   overruns_at_start_ = shared_.stats.overruns.load(std::memory_order_relaxed);
   k_ = 0;
+  homing_tick(now_ns);  // axes homed by the edge alone get it in this tick
 }
 
 void TrialLoop::homing_tick(std::int64_t now_ns) noexcept {
+  if (!homed_) {
+    // Homing by method takes SDO transfers and the drives' own time (homing.hpp); a failure
+    // faults the master, which the next tick's check_faults() takes.
+    if (master_.homing_step(static_cast<double>(now_ns) * 1e-9) != drive::CanMaster::Homing::done)
+      return;
+    homed_ = true;
+    home_sent_ns_ = runtime::monotonic_ns();  // after the sends
+    return;
+  }
   // SYNC #0 waits at least half a period after the home command, not just for the next tick
   // (which can follow a late one at once): a drive that took SYNC #0 before its home command
   // would answer it from where the last trial ended and run the trial one sample behind.

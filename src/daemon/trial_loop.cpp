@@ -13,7 +13,7 @@ drive::MasterConfig master_config(const DaemonConfig& c) {
   drive::MasterConfig m;
   for (const auto& a : c.axes) {
     m.axes.push_back({a.name, a.node, a.position_step, a.command_step, a.identity, a.sdo,
-                      static_cast<std::int8_t>(a.mode), axis_travel(c, m.axes.size())});
+                      static_cast<std::int8_t>(a.mode), axis_travel(c, m.axes.size()), a.homing});
   }
   m.heartbeat_timeout = c.bus.heartbeat_timeout;
   m.period = c.trial.period;
@@ -38,6 +38,12 @@ FaultReason from_master(drive::MasterFault f) noexcept {
       return FaultReason::error_passive;
     case drive::MasterFault::commissioning:
       return FaultReason::commissioning;
+    case drive::MasterFault::homing_error:
+      return FaultReason::homing_error;
+    case drive::MasterFault::homing_timeout:
+      return FaultReason::homing_timeout;
+    case drive::MasterFault::homing_mode:
+      return FaultReason::homing_mode;
     case drive::MasterFault::none:
       break;
   }

@@ -84,7 +84,8 @@ class TrialLoop {
   std::int64_t trial_ = 0;
   int k_ = 0;
   std::int64_t wait_since_ns_ = 0;
-  std::int64_t home_sent_ns_ = 0;  // when begin_trial sent the home command (monotonic)
+  std::int64_t home_sent_ns_ = 0;  // when the homing ended with the last command (monotonic)
+  bool homed_ = false;             // this trial's homing is done: SYNC #0 next
   bool late_reported_ = false;
   std::uint64_t overruns_at_start_ = 0;
   std::array<double, drive::kMaxAxes> u_now_{};

@@ -1,6 +1,7 @@
 # akfilc_drive: the controller's CANopen master over a bus. On the production floor: it links the
 # CAN layer only, never the simulation or the offline experiment (tests/architecture checks it).
-add_library(akfilc_drive can_master.cpp sdo_client.cpp sdo_failure.cpp commissioning.cpp eds.cpp)
+add_library(akfilc_drive can_master.cpp sdo_client.cpp sdo_failure.cpp commissioning.cpp
+  eds.cpp homing.cpp)
 add_library(akfilc::drive ALIAS akfilc_drive)
 # EDS files are INI: Debian's inih reads the syntax (libinih-dev).
 find_package(PkgConfig REQUIRED)

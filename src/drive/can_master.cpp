@@ -14,6 +14,20 @@ double monotonic_seconds() noexcept {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+namespace {
+
+void sleep_for(double seconds) {
+  const auto ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(seconds))
+          .count();
+  struct timespec ts {};
+  ts.tv_sec = static_cast<time_t>(ns / 1000000000);
+  ts.tv_nsec = static_cast<long>(ns % 1000000000);
+  nanosleep(&ts, nullptr);
+}
+
+}  // namespace
+
 std::string_view to_string(MasterFault f) noexcept {
   switch (f) {
     case MasterFault::none:
@@ -32,6 +46,12 @@ std::string_view to_string(MasterFault f) noexcept {
       return "unexpected boot-up";
     case MasterFault::commissioning:
       return "drive commissioning failed";
+    case MasterFault::homing_error:
+      return "homing error";
+    case MasterFault::homing_timeout:
+      return "homing timeout";
+    case MasterFault::homing_mode:
+      return "homing mode switch failed";
   }
   return "?";
 }
@@ -53,8 +73,11 @@ CanMaster::CanMaster(can::Bus& bus, MasterConfig config)
     c.writes = a.sdo;
     c.mode = a.mode;
     c.travel = a.travel;
-    commission_[j] =
-        Commissioning(static_cast<std::uint8_t>(a.node), commissioning_plan(c), config_.sdo);
+    c.position_step = a.position_step;
+    c.homing = a.homing;
+    const auto node = static_cast<std::uint8_t>(a.node);
+    commission_[j] = Commissioning(node, commissioning_plan(c), config_.sdo);
+    homing_[j] = AxisHoming(node, a.mode, a.homing, config_.sdo);
   }
 }
 
@@ -72,8 +95,13 @@ void CanMaster::raise(MasterFault f, int axis, std::uint16_t code, std::uint8_t 
 
 void CanMaster::on_sdo(const co::Sdo& s, double now) noexcept {
   const int j = axis_of(s.node);
-  if (j < 0 || s.to_server || running_) return;  // not an answer to this master's bring-up
-  send_if(commission_[static_cast<std::size_t>(j)].on_response(s, now));
+  if (j < 0 || s.to_server) return;
+  const auto axis = static_cast<std::size_t>(j);
+  if (!running_) {
+    send_if(commission_[axis].on_response(s, now));
+  } else if (homing_active_) {
+    send_if(homing_[axis].on_response(s, now));  // a mode switch of the homing
+  }
 }
 
 bool CanMaster::commission_step(double now) noexcept {
@@ -205,18 +233,12 @@ bool CanMaster::all_fresh() const noexcept {
 
 bool CanMaster::bring_up(double period, double timeout) {
   begin_bring_up(monotonic_seconds(), timeout);
-  const auto ns =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(period))
-          .count();
   while (true) {
     const double now = monotonic_seconds();
     poll(now);
     const BringUp r = bring_up_step(now);
     if (r != BringUp::pending) return r == BringUp::done;
-    struct timespec ts {};
-    ts.tv_sec = static_cast<time_t>(ns / 1000000000);
-    ts.tv_nsec = static_cast<long>(ns % 1000000000);
-    nanosleep(&ts, nullptr);
+    sleep_for(period);
   }
 }
 
@@ -225,6 +247,7 @@ void CanMaster::begin_bring_up(double now, double timeout) noexcept {
   bring_up_timeout_ = timeout;
   last_nmt_ = -1.0;
   running_ = false;
+  homing_active_ = false;  // a homing a fault cut short is over
   heartbeat_deferred_ = false;
   for (std::size_t j = 0; j < axes_count_; ++j) {
     last_heartbeat_[j] = now;
@@ -290,14 +313,70 @@ void CanMaster::recover(double now, double timeout) noexcept {
   begin_bring_up(now, timeout);
 }
 
-void CanMaster::home(double now) {
-  (void)now;
-  const double zero[kMaxAxes] = {};
-  for (std::size_t j = 0; j < axes_count_; ++j)
-    controlword_[j] = ds::cw::kEnableOperationCommand | kControlwordHome;
-  send_commands(zero);
-  for (std::size_t j = 0; j < axes_count_; ++j) controlword_[j] = ds::cw::kEnableOperationCommand;
+void CanMaster::begin_homing(double now) noexcept {
+  homing_active_ = true;
+  for (std::size_t j = 0; j < axes_count_; ++j) homing_[j].begin(now);
+}
+
+void CanMaster::raise_homing(std::size_t axis) noexcept {
+  const AxisHoming& h = homing_[axis];
+  const MasterFault f = h.failure() == AxisHoming::Failure::error     ? MasterFault::homing_error
+                        : h.failure() == AxisHoming::Failure::timeout ? MasterFault::homing_timeout
+                                                                      : MasterFault::homing_mode;
+  raise(f, static_cast<int>(axis), h.statusword());
+  fault_.sdo = h.sdo_failure();
+}
+
+CanMaster::Homing CanMaster::homing_step(double now) noexcept {
+  if (faulted()) return Homing::failed;
+  if (!homing_active_) return Homing::done;
+  // While a drive homes, csp holds the target at the position it reports: the target the
+  // drive finds when the cyclic mode is back is where it stands, not a jump.
+  double hold[kMaxAxes] = {};
+  bool all = true;
+  bool sync = false;
+  for (std::size_t j = 0; j < axes_count_; ++j) {
+    AxisHoming& h = homing_[j];
+    if (feedback_[j].fresh) h.on_feedback(feedback_[j].statusword, now);
+    send_if(h.on_time(now));
+    if (h.status() == AxisHoming::Status::failed) {
+      raise_homing(j);
+      return Homing::failed;
+    }
+    all = all && h.status() == AxisHoming::Status::done;
+    sync = sync || h.wants_sync();
+    controlword_[j] = h.controlword();
+    if (config_.axes[j].mode == co::kModeCsp) hold[j] = feedback_[j].position;
+  }
   take_feedback();
+  if (all) {
+    // Every axis homed by method is back in its cyclic mode: now the edge axes' edge.
+    for (std::size_t j = 0; j < axes_count_; ++j) {
+      if (!homing_[j].by_method()) controlword_[j] |= kControlwordHome;
+    }
+  }
+  send_commands(hold);
+  for (std::size_t j = 0; j < axes_count_; ++j) {
+    homing_[j].commanded();
+    controlword_[j] = ds::cw::kEnableOperationCommand;
+  }
+  if (!all) {
+    if (sync) send_sync();
+    return Homing::pending;
+  }
+  homing_active_ = false;
+  return Homing::done;
+}
+
+bool CanMaster::home(double now, double period) {
+  begin_homing(now);
+  while (true) {
+    poll(now);
+    const Homing h = homing_step(now);
+    if (h != Homing::pending) return h == Homing::done;
+    sleep_for(period);
+    now = monotonic_seconds();
+  }
 }
 
 void CanMaster::quick_stop() noexcept {

@@ -14,6 +14,7 @@ constexpr std::uint32_t kPdoNoRtr = 1U << 30;    // COB-ID bit 30: a drive may s
 constexpr std::uint8_t kSynchronous = 1;         // transmission type: every SYNC
 // CiA 306 DataTypes.
 constexpr std::uint16_t kI8 = 0x0002, kI32 = 0x0004, kU8 = 0x0005, kU16 = 0x0006, kU32 = 0x0007;
+constexpr std::uint32_t kMetre = 0x01;  // CiA 303-2's code of the metre in an SI unit object
 
 std::uint32_t size_mask(std::uint8_t size) noexcept {
   return size >= 4 ? 0xFFFFFFFFU : (1U << (8 * size)) - 1;
@@ -32,6 +33,11 @@ class Plan {
   void write(const SdoWrite& w) {
     steps.push_back(
         {Op::write, w.index, w.subindex, w.size, w.value, 0xFFFFFFFFU, false, w.data_type});
+  }
+  // 0x60A8, optional: a drive that does not report its position unit is not checked.
+  void unit(double position_step) {
+    steps.push_back({Op::read, 0x60A8, 0, 4, si_unit_position(position_step), 0, false, kU32,
+                     CommissioningStep::Check::position_unit, true});
   }
   // 0x607D:01/02, optional: a drive without software limits has nothing to cut the travel.
   void travel(const std::array<std::int32_t, 2>& t) {
@@ -89,6 +95,7 @@ std::vector<CommissioningStep> commissioning_plan(const CommissioningConfig& c) 
     const auto& e = *expected[k - 1];
     p.read(0x1018, k, kU32, e.value_or(0), e ? 0xFFFFFFFFU : 0U, true);
   }
+  if (c.position_step > 0.0) p.unit(c.position_step);
   p.pdo(0x1400, co::kRpdo1Base + c.node, {0x60400010, co::command_mapping(c.mode)});
   // The sample SYNC counter 0x2001 is this project's own object: a drive without it sends
   // 6 bytes, which the master accepts (canopen.hpp).
@@ -100,11 +107,31 @@ std::vector<CommissioningStep> commissioning_plan(const CommissioningConfig& c) 
   p.write(0x60C2, 1, kU8, value);
   p.write(0x60C2, 2, kI8, static_cast<std::uint8_t>(index));
   p.write(0x1017, 0, kU16, static_cast<std::uint32_t>(std::llround(c.heartbeat_producer * 1e3)));
+  if (c.homing.kind == HomingConfig::Kind::method) {
+    p.write(co::kHomingMethodObject, 0, kI8, static_cast<std::uint8_t>(c.homing.method));
+    if (c.homing.speed != 0) p.write(co::kHomingSpeedsObject, 1, kU32, c.homing.speed);
+  }
   for (const SdoWrite& w : c.writes) p.write(w);
   if (c.travel) p.travel(*c.travel);
   const auto mode = static_cast<std::uint8_t>(c.mode);
   p.write(0x6060, 0, kI8, mode);
   p.read(0x6061, 0, kI8, mode, 0xFF);  // the drive runs the mode written
+  return p.steps;
+}
+
+std::uint32_t si_unit_position(double position_step) noexcept {
+  for (int e = -12; e <= 3; ++e) {
+    const double step = std::pow(10.0, e);
+    if (std::abs(position_step - step) <= 1e-9 * step)
+      return (static_cast<std::uint32_t>(static_cast<std::uint8_t>(e)) << 24) | (kMetre << 16);
+  }
+  return 0;
+}
+
+std::vector<CommissioningStep> mode_switch_plan(std::int8_t mode) {
+  Plan p;
+  p.write(0x6060, 0, kI8, static_cast<std::uint8_t>(mode));
+  p.read(0x6061, 0, kI8, static_cast<std::uint8_t>(mode), 0xFF);
   return p.steps;
 }
 
@@ -222,6 +249,7 @@ bool Commissioning::check_value(const CommissioningStep& s, std::uint32_t v) noe
     return true;
   }
   if (s.check == C::travel_max) return check_travel(s, static_cast<std::int32_t>(v));
+  if (s.check == C::position_unit) return check_unit(s, v);
   const std::uint32_t mask = s.mask & size_mask(s.size);
   if (((v ^ value_of(s)) & mask) == 0) return true;
   fail_value(SdoFailure::Kind::mismatch, s.subindex, value_of(s), v, mask);
@@ -240,6 +268,13 @@ bool Commissioning::check_travel(const CommissioningStep& s, std::int32_t max) n
   }
   if (max >= highest) return true;
   fail_value(SdoFailure::Kind::limit, 2, s.value, static_cast<std::uint32_t>(max), 0xFFFFFFFFU);
+  return false;
+}
+
+bool Commissioning::check_unit(const CommissioningStep& s, std::uint32_t v) noexcept {
+  // A unit that is no length (increments, revolutions) says nothing about metres per count.
+  if (((v >> 16) & 0xFF) != kMetre || v == s.value) return true;
+  fail_value(SdoFailure::Kind::unit, 0, s.value, v, 0xFFFFFFFFU);
   return false;
 }
 

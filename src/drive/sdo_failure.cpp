@@ -62,6 +62,12 @@ std::string object_name(std::uint16_t index, std::uint8_t sub) {
       return "target position";
     case 0x607D:
       return sub == 1 ? "software position limit min" : "software position limit max";
+    case 0x6098:
+      return "homing method";
+    case 0x60A8:
+      return "SI unit position";
+    case 0x6099:
+      return sub == 1 ? "homing speed during search for switch" : "homing speeds";
     case 0x60C2:
       return sub == 1 ? "interpolation time period value" : "interpolation time index";
     default:
@@ -96,6 +102,13 @@ std::string describe(const SdoFailure& f) {
       return node + what + " read back " + hex(f.actual & f.mask, 8) + ", expected " +
              hex(f.expected & f.mask, 8) +
              (f.mask != 0xFFFFFFFF ? " (bits " + hex(f.mask, 8) + " compared)" : "");
+    case SdoFailure::Kind::unit: {
+      const auto exponent = [](std::uint32_t v) { return static_cast<std::int8_t>(v >> 24); };
+      return node + what + " is " + hex(f.actual, 8) + ": the drive counts 0x6064 in 1e" +
+             std::to_string(exponent(f.actual)) + " m, but axes[].position_step is " +
+             (f.expected != 0 ? "1e" + std::to_string(exponent(f.expected)) + " m"
+                              : "no power of ten of a metre");
+    }
     case SdoFailure::Kind::limit: {
       const auto limit = static_cast<std::int32_t>(f.actual);
       const auto travel = static_cast<std::int32_t>(f.expected);

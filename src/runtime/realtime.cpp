@@ -51,6 +51,16 @@ RealtimeResult apply_realtime(const RealtimeRequest& r, std::size_t stack_bytes)
   return out;
 }
 
+bool keep_off_cpu(int cpu) noexcept {
+  if (cpu < 0 || cpu >= CPU_SETSIZE) return false;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (pthread_getaffinity_np(pthread_self(), sizeof(set), &set) != 0) return false;
+  CPU_CLR(cpu, &set);
+  if (CPU_COUNT(&set) == 0) return false;
+  return pthread_setaffinity_np(pthread_self(), sizeof(set), &set) == 0;
+}
+
 void sleep_until_ns(std::int64_t deadline_ns) noexcept {
   const timespec t = from_ns(deadline_ns);
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) == EINTR) {

@@ -16,7 +16,8 @@ DriveSimulator::DriveSimulator(DriveSimConfig config)
     : cfg_(std::move(config)), drop_rng_(mix_seed(cfg_.seed, 0xD509ULL, 0xD509ULL)) {
   for (const auto& a : cfg_.axes) {
     Node n(a, cfg_.seed, cfg_);
-    n.od = make_drive_dictionary(a.node, cfg_.identity, cfg_.heartbeat_period, a.software_limits);
+    n.od = make_drive_dictionary(a.node, cfg_.identity, cfg_.heartbeat_period, a.software_limits,
+                                 si_unit_position(a.position_step));
     n.position = to_counts(n, a.plant.x0 + a.plant.offset);
     nodes_.push_back(std::move(n));
   }
@@ -57,7 +58,7 @@ void DriveSimulator::reboot(Node& n, can::Bus& bus, double now) {
   // Reset node and reset communication both bring the dictionary back to its power-on values:
   // what the master configured is gone, as on a real drive without a stored configuration.
   n.od = make_drive_dictionary(n.cfg.node, cfg_.identity, cfg_.heartbeat_period,
-                               n.cfg.software_limits);
+                               n.cfg.software_limits, si_unit_position(n.cfg.position_step));
   n.sdo = SdoServer(n.cfg.node, cfg_.faults.sdo);
   n.nmt = co::NmtState::boot_up;
   send(bus, co::encode(co::Heartbeat{co::NodeId(n.cfg.node), co::NmtState::boot_up}), now);
@@ -136,26 +137,84 @@ void DriveSimulator::on_rpdo(const co::Rpdo1& pdo) {
     n.command = pdo.command;
     if (n.sm.operation_enabled() && (pdo.controlword & kControlwordHome) != 0 &&
         (previous & kControlwordHome) == 0) {
-      // Home and start the next trial: the plant of trial i with its own noise stream.
-      n.trial = n.trial < 0 ? cfg_.first_trial : n.trial + 1;
-      const PlantSample s0 = n.plant.begin_trial(n.trial);
-      n.position = to_counts(n, s0.measured);
-      n.sample = 0;
-      n.y0_pending = true;
-      n.homed = true;
-      n.command = 0;  // a homing frame's command is not part of the trial
-      n.delayed.clear();
-      n.emcy_sent = false;
-      ++stats_.homings;
+      if (n.od.get(0x6060, 0) == co::kModeHoming) {
+        start_homing(n);
+      } else {
+        home(n);
+      }
     }
   }
+}
+
+void DriveSimulator::home(Node& n) {
+  // Start the next trial: the plant of trial i with its own noise stream.
+  n.trial = n.trial < 0 ? cfg_.first_trial : n.trial + 1;
+  const PlantSample s0 = n.plant.begin_trial(n.trial);
+  n.position = to_counts(n, s0.measured);
+  n.sample = 0;
+  n.y0_pending = true;
+  n.homed = true;
+  n.command = 0;  // a homing frame's command is not part of the trial
+  n.delayed.clear();
+  n.emcy_sent = false;
+  ++stats_.homings;
+}
+
+void DriveSimulator::start_homing(Node& n) {
+  n.homing_attained = false;
+  n.homing_error = false;
+  n.homing_moving = false;
+  const DriveFaults::Homing& f = cfg_.faults.homing;
+  const unsigned node = f.node == 0 && !cfg_.axes.empty() ? cfg_.axes[0].node : f.node;
+  const int next = n.trial < 0 ? cfg_.first_trial : n.trial + 1;
+  if (f.kind != DriveFaults::Homing::Kind::none && node == n.cfg.node &&
+      (f.trial < 0 || f.trial == next)) {
+    n.homing_error = f.kind == DriveFaults::Homing::Kind::error;  // a stall never attains
+    return;
+  }
+  const auto method = n.od.get(co::kHomingMethodObject, 0);
+  if (method == 35 || method == 37) {
+    home(n);  // the current position is home: no move
+    n.homing_attained = true;
+  } else if (method == 0) {
+    n.homing_error = true;  // no method selected
+  } else {
+    n.homing_moving = true;  // to the switch at x0 first
+  }
+}
+
+void DriveSimulator::step_homing(Node& n) {
+  const double period_s = static_cast<double>(n.od.get(0x1006, 0)) * 1e-6;
+  const double speed = static_cast<double>(n.od.get(co::kHomingSpeedsObject, 1));  // counts/s
+  const auto step =
+      static_cast<std::int64_t>(std::max(1.0, speed * (period_s > 0.0 ? period_s : 0.01)));
+  const std::int64_t target = to_counts(n, n.cfg.plant.x0);
+  const std::int64_t d = target - n.position;
+  if (std::llabs(d) <= step) {
+    n.homing_moving = false;
+    home(n);
+    n.homing_attained = true;
+    return;
+  }
+  n.position = static_cast<std::int32_t>(n.position + (d > 0 ? step : -step));
+}
+
+std::uint16_t DriveSimulator::statusword(const Node& n) const {
+  std::uint16_t s = n.sm.statusword();
+  if (n.od.get(0x6060, 0) == co::kModeHoming) {
+    if (n.homing_attained) s |= ds::sw::kHomingAttained | ds::sw::kTargetReached;
+    if (n.homing_error) s |= ds::sw::kHomingError | ds::sw::kTargetReached;
+  } else if (n.homed) {
+    s |= kStatuswordHomed;
+  }
+  return s;
 }
 
 void DriveSimulator::on_sdo(const co::Sdo& sdo, can::Bus& bus, double now) {
   for (auto& n : nodes_) {
     // SDO works in pre-operational and operational (CiA 301 table 38), not in stopped.
     if (sdo.node != n.cfg.node || n.nmt == co::NmtState::stopped) continue;
-    n.od.set(co::kStatuswordObject, 0, n.sm.statusword() | (n.homed ? kStatuswordHomed : 0));
+    n.od.set(co::kStatuswordObject, 0, statusword(n));
     n.od.set(co::kPositionActualValueObject, 0, n.position);
     n.od.set(co::kControlwordObject, 0, n.controlword);
     n.od.set(co::command_object(static_cast<std::int8_t>(n.od.get(0x6060, 0))), 0, n.command);
@@ -200,7 +259,10 @@ void DriveSimulator::on_sync(can::Bus& bus, double now, std::uint8_t counter) {
   ++stats_.syncs;
   for (auto& n : nodes_) {
     if (n.nmt != co::NmtState::operational) continue;
-    if (n.sm.operation_enabled() && n.homed) {
+    // In homing mode the plant's trial has not begun: SYNC only paces the homing move.
+    const bool in_trial = n.homed && n.od.get(0x6060, 0) != co::kModeHoming;
+    if (n.sm.operation_enabled() && n.homing_moving && !in_trial) step_homing(n);
+    if (n.sm.operation_enabled() && in_trial) {
       if (n.y0_pending) {
         n.y0_pending = false;  // report y(0); no command applied yet
       } else {
@@ -222,11 +284,11 @@ void DriveSimulator::on_sync(can::Bus& bus, double now, std::uint8_t counter) {
     }
     std::int32_t reported = n.position;
     if (n.cfg.node == cfg_.faults.glitch_node && n.trial == cfg_.faults.glitch_trial &&
-        n.sample == cfg_.faults.glitch_sample && n.homed) {
+        n.sample == cfg_.faults.glitch_sample && in_trial) {
       reported = cfg_.faults.glitch_value;
     }
     bool lost = false;
-    if (n.homed) {
+    if (in_trial) {
       for (const auto& g : cfg_.faults.glitches) {
         if (g.node != n.cfg.node || g.trial != n.trial || g.sample != n.sample) continue;
         if (!g.jump) {
@@ -256,8 +318,7 @@ void DriveSimulator::send_tpdo(Node& n, can::Bus& bus, double now, std::int32_t 
   // TPDO1 goes out only while valid; 3 mapped objects carry the SYNC counter, 2 do not.
   const std::int64_t mapped = n.od.get(0x1A00, 0);
   if ((static_cast<std::uint32_t>(n.od.get(0x1800, 1)) & kPdoInvalid) != 0 || mapped < 2) return;
-  std::uint16_t status = n.sm.statusword();
-  if (n.homed) status |= kStatuswordHomed;
+  const std::uint16_t status = statusword(n);
   // The reply echoes the SYNC counter, so that a late one is recognisable as late.
   can::Frame tpdo = co::encode(
       co::Tpdo1{co::NodeId(n.cfg.node), status, reported, mapped == 3 ? counter : std::uint8_t{0}});
@@ -278,12 +339,14 @@ void DriveSimulator::send_tpdo(Node& n, can::Bus& bus, double now, std::int32_t 
   }
 }
 
-void DriveSimulator::run(can::Bus& bus, const std::atomic<bool>& stop) {
+void DriveSimulator::run(can::Bus& bus, const std::atomic<bool>& stop,
+                         const std::function<void()>& each) {
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
   auto now = [&] { return std::chrono::duration<double>(clock::now() - t0).count(); };
   boot(bus, now());
   while (!stop) {
+    if (each) each();
     const double wait = next_deadline() - now();
     pollfd p{bus.fd(), POLLIN, 0};
     const int timeout_ms = wait <= 0.0 ? 0 : static_cast<int>(std::min(wait, 0.05) * 1000.0) + 1;

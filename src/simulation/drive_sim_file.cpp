@@ -42,6 +42,18 @@ std::vector<DriveFaults::Sdo> read_sdo_faults(YamlMap& faults) {
   return out;
 }
 
+DriveFaults::Homing read_homing_fault(YamlMap& faults) {
+  DriveFaults::Homing h;
+  if (auto m = faults.map("homing")) {
+    const std::string kind = m->choice("kind", "error", {"error", "stall"});
+    h.kind = kind == "stall" ? DriveFaults::Homing::Kind::stall : DriveFaults::Homing::Kind::error;
+    h.node = static_cast<unsigned>(m->integer("node", 0, 0, 127));
+    h.trial = static_cast<int>(m->integer("trial", -1, -1, 1000000));
+    m->finish();
+  }
+  return h;
+}
+
 namespace {
 
 // One axis of the file: its scenario plant, node id, scales and software limits.
@@ -128,6 +140,7 @@ DriveSimFile load_drive_sim_config(const std::string& path) {
       g->finish();
     }
     d.sdo = read_sdo_faults(*f);
+    d.homing = read_homing_fault(*f);
     f->finish();
   }
   if (auto id = root.map("identity")) c.identity = read_identity(*id);

@@ -52,9 +52,14 @@ std::uint32_t check_write(const ObjectDictionary& od, const OdEntry& e, std::int
       return check_mapping(od, e, v, kTpdoEntries, std::size(kTpdoEntries));
     case 0x6060:
       // The modes this node has: the manufacturer's drive command (-1), cyclic synchronous
-      // position (8); 0, no mode.
-      return v == co::kModeDriveCommand || v == co::kModeCsp || v == 0 ? 0
-                                                                       : abort_code::kInvalidValue;
+      // position (8), homing (6); 0, no mode.
+      return v == co::kModeDriveCommand || v == co::kModeCsp || v == co::kModeHoming || v == 0
+                 ? 0
+                 : abort_code::kInvalidValue;
+    case co::kHomingMethodObject:
+      // The methods it has: 17-30 (a switch, here at x0, reached by a move), 35 and 37
+      // (the current position); 0, none.
+      return v == 0 || (v >= 17 && v <= 30) || v == 35 || v == 37 ? 0 : abort_code::kInvalidValue;
     default:
       return 0;
   }
@@ -85,7 +90,8 @@ void add_string(ObjectDictionary& od, std::uint16_t index, OdAccess access, std:
 
 ObjectDictionary make_drive_dictionary(unsigned node, const DriveIdentity& id,
                                        double heartbeat_period,
-                                       std::array<std::int32_t, 2> software_limits) {
+                                       std::array<std::int32_t, 2> software_limits,
+                                       std::uint32_t si_unit_position) {
   ObjectDictionary od;
   od.add_number(0x1000, 0, OdType::u32, OdAccess::constant, 0x00020192);  // CiA 402 servo drive
   od.add_number(0x1001, 0, OdType::u8, OdAccess::ro, 0);
@@ -114,7 +120,12 @@ ObjectDictionary make_drive_dictionary(unsigned node, const DriveIdentity& id,
   od.add_number(0x607D, 1, OdType::i32, OdAccess::rw, software_limits[0]);
   od.add_number(0x607D, 2, OdType::i32, OdAccess::rw, software_limits[1]);
   od.add_number(0x6065, 0, OdType::u32, OdAccess::rw, 1000);  // following error window, counts
-  add_range(od, 0x6072, 0, OdType::u16, 0, 3000, 1000);       // max torque, per mille rated
+  od.add_number(0x60A8, 0, OdType::u32, OdAccess::ro, si_unit_position);
+  od.add_number(co::kHomingMethodObject, 0, OdType::i8, OdAccess::rw, 0);
+  od.add_number(co::kHomingSpeedsObject, 0, OdType::u8, OdAccess::constant, 2);
+  od.add_number(co::kHomingSpeedsObject, 1, OdType::u32, OdAccess::rw, 100000);  // counts/s
+  od.add_number(co::kHomingSpeedsObject, 2, OdType::u32, OdAccess::rw, 10000);
+  add_range(od, 0x6072, 0, OdType::u16, 0, 3000, 1000);  // max torque, per mille rated
   od.add_number(0x60C2, 0, OdType::u8, OdAccess::constant, 2);
   od.add_number(0x60C2, 1, OdType::u8, OdAccess::rw, 0);
   add_range(od, 0x60C2, 2, OdType::i8, -128, 63, -3);

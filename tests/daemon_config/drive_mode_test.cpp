@@ -104,3 +104,45 @@ TEST(DriveModeConfig, TheTravelCheckedAgainstSoftwareLimitsIsTheReferencesRangeI
     EXPECT_LT(t[0], t[1]);
   }
 }
+
+// axes[].homing: the edge by default, or a CiA 402 method with its timeout and speed (m/s, in
+// the drive's position units per second); what homes the axis is not part of what it learned.
+TEST(HomingConfig, TheEdgeByDefaultOrAMethodWithTimeoutAndSpeed) {
+  EXPECT_EQ(load(axes("socketcan", "")).axes[0].homing.kind, drive::HomingConfig::Kind::edge);
+  EXPECT_EQ(load(axes("socketcan", ", homing: edge")).axes[0].homing.kind,
+            drive::HomingConfig::Kind::edge);
+  const DaemonConfig c =
+      load(axes("socketcan", ", homing: {method: 19, timeout: 12, speed: 0.05}"));
+  const drive::HomingConfig& h = c.axes[1].homing;
+  EXPECT_EQ(h.kind, drive::HomingConfig::Kind::method);
+  EXPECT_EQ(h.method, 19);
+  EXPECT_EQ(h.timeout, 12.0);
+  EXPECT_EQ(h.speed, 50000U) << "0.05 m/s at 1 um a count";
+  EXPECT_EQ(load(axes("socketcan", ", homing: {method: -3}")).axes[0].homing.method, -3)
+      << "a manufacturer's method";
+  EXPECT_EQ(learning_hash(c), learning_hash(load(axes("socketcan", ""))));
+}
+
+TEST(HomingConfig, WhatIsNoMethodIsRefusedNamingTheKey) {
+  const struct {
+    const char* extra;
+    const char* key;
+    const char* says;
+  } cases[] = {
+      {", homing: home", "axes[0].homing", "edge"},
+      {", homing: {timeout: 5}", "axes[0].homing.method", "missing"},
+      {", homing: {method: 0}", "axes[0].homing.method", "not a homing method"},
+      {", homing: {method: 36}", "axes[0].homing.method", "not a homing method"},
+      {", homing: {method: 99}", "axes[0].homing.method", "not a homing method"},
+      {", homing: {method: 19, timeout: 0}", "axes[0].homing.timeout", ""},
+      {", homing: {method: 19, speed: 1.0e-9}", "axes[0].homing.speed", "0x6099:01"},
+      {", homing: {method: 19, sped: 1}", "axes[0].homing.sped", ""},
+      {", sdo: [{index: 0x6098, type: i8, value: 19}]", "axes[0].sdo[0].index",
+       "configures this object itself"},
+  };
+  for (const auto& c : cases) {
+    const std::string e = error_of(axes("socketcan", c.extra));
+    EXPECT_NE(e.find(c.key), std::string::npos) << c.extra << " -> " << e;
+    EXPECT_NE(e.find(c.says), std::string::npos) << c.extra << " -> " << e;
+  }
+}

@@ -37,6 +37,7 @@ std::string measured_copy(const std::string& dir) {
       {"u_max", {"0.5", "0.5"}},
       {"following_error_max", {"0.005", "0.005"}},
       {"x0", {"0.0", "0.02"}},
+      {"method", {"19", "19"}},
       {"numerator", {"[0.2]", "[0.25]"}},
       {"denominator", {"[1, -0.8]", "[1, -0.75]"}}};
   std::map<std::string, std::size_t> seen;
@@ -73,7 +74,7 @@ TEST(ShippedConfig, HardwareExampleIsRefusedListingEveryValueToMeasure) {
     if (lines[i].find(": MEASURE") != std::string::npos)
       expected_lines.push_back(static_cast<int>(i + 1));
   }
-  ASSERT_EQ(expected_lines.size(), 14U) << "7 values per axis are the site's to measure";
+  ASSERT_EQ(expected_lines.size(), 16U) << "8 values per axis are the site's to measure";
   try {
     (void)load_daemon_config(kExample);
     FAIL() << "the unmeasured example loaded";
@@ -81,7 +82,7 @@ TEST(ShippedConfig, HardwareExampleIsRefusedListingEveryValueToMeasure) {
     const std::string what = e.what();
     EXPECT_EQ(e.line(), expected_lines[0]);
     EXPECT_EQ(e.key(), "axes[0].node");
-    EXPECT_NE(what.find("14 values in all"), std::string::npos) << what;
+    EXPECT_NE(what.find("16 values in all"), std::string::npos) << what;
     for (int line : expected_lines) {
       EXPECT_NE(what.find(kExample + ":" + std::to_string(line) + ": axes["), std::string::npos)
           << "line " << line << " not listed:\n"

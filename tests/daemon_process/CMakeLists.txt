@@ -7,7 +7,7 @@ set(_akfilcd_process_defs
   AKFILC_ARTIFACT_DIR="${PROJECT_BINARY_DIR}/artifacts")
 
 add_executable(akfilc_daemon_process_tests daemon_process_test.cpp daemon_signals_test.cpp
-               daemon_persist_test.cpp)
+               daemon_persist_test.cpp daemon_homing_test.cpp)
 target_link_libraries(akfilc_daemon_process_tests PRIVATE akfilc_daemon GTest::gtest_main
                       akfilc_warnings)
 target_compile_definitions(akfilc_daemon_process_tests PRIVATE ${_akfilcd_process_defs})

@@ -1,8 +1,9 @@
 // Over a real SocketCAN vcan0 (label hil, inside tools/vcan-vm): akf-ilcd with config/vcan.yaml's
 // axes in cyclic synchronous position mode against akf-ilc-drive-sim on the csp-servo scenario,
 // whose plants are the drives' closed position loops. The bring-up from power-on configures the
-// PDOs by SDO, checks identity and EDS and selects mode 8; 20 trials converge as akf-ilc-sim's on
-// the same scenario; candump's log decodes as the standard CiA 402 objects of the mode.
+// PDOs by SDO, checks identity and EDS and selects mode 8; before each trial the drives home by
+// method in homing mode 6; 20 trials converge as akf-ilc-sim's on the same scenario; candump's
+// log decodes as the standard CiA 402 objects of the modes.
 #include <filesystem>
 #include <map>
 #include <signal.h>
@@ -36,8 +37,8 @@ std::string csp_daemon_config(const std::string& dir) {
        {"    mode: raw                      # the paper's plant takes the drive command 0x2000 "
         "(not "
         "csp)\n",
-        "    mode: csp\n"},
-       {"    mode: raw\n", "    mode: csp\n"},
+        "    mode: csp\n    homing: {method: 19, speed: 0.5}\n"},
+       {"    mode: raw\n", "    mode: csp\n    homing: {method: 19, speed: 0.5}\n"},
        {"    command_step: 1.0e-5           # command units per count, = drive-sim.yaml\n", ""},
        {"    command_step: 1.0e-5\n", ""},
        {"u_max: 1000                    # |u| clamp (command units)", "u_max: 0.5"},
@@ -59,7 +60,7 @@ std::string csp_drive_config(const std::string& dir) {
 
 }  // namespace
 
-TEST(CspOverVcan, BringUpInModeEightAndTwentyTrialsConvergeAsTheOfflineRun) {
+TEST(CspOverVcan, BringUpHomingByMethodAndTwentyTrialsConvergeAsTheOfflineRun) {
   ASSERT_TRUE(std::filesystem::exists(std::string("/sys/class/net/") + kInterface))
       << kInterface << " is missing: run this test through tools/vcan-vm";
   const std::string dir = test::fresh_dir("hil-csp");
@@ -104,7 +105,8 @@ TEST(CspOverVcan, BringUpInModeEightAndTwentyTrialsConvergeAsTheOfflineRun) {
   // read back, and target positions in RPDO1 about the reference (metres in micrometre counts).
   const test::CandumpLog dumped = test::read_candump(dump);
   ASSERT_TRUE(dumped.unparsable.empty()) << dumped.unparsable[0];
-  std::map<unsigned, std::uint32_t> mapped, mode, display;
+  std::map<unsigned, std::uint32_t> mapped, mode, display, method;
+  std::map<unsigned, int> to_homing, to_csp, edges;
   std::int32_t highest = 0;
   std::size_t rpdo = 0;
   for (const can::Frame& f : dumped.frames) {
@@ -114,18 +116,25 @@ TEST(CspOverVcan, BringUpInModeEightAndTwentyTrialsConvergeAsTheOfflineRun) {
       const bool write = sdo->to_server && sdo->command == co::SdoCommand::download_request;
       if (write && sdo->index == 0x1600 && sdo->subindex == 2) mapped[sdo->node] = sdo_value(*sdo);
       if (write && sdo->index == 0x6060) mode[sdo->node] = sdo_value(*sdo);
+      if (write && sdo->index == 0x6060) ++(sdo_value(*sdo) == 6 ? to_homing : to_csp)[sdo->node];
+      if (write && sdo->index == 0x6098) method[sdo->node] = sdo_value(*sdo);
       if (!sdo->to_server && sdo->command == co::SdoCommand::upload_response &&
           sdo->index == 0x6061)
         display[sdo->node] = sdo_value(*sdo);
     } else if (const auto* p = r.get<co::Rpdo1>()) {
       ++rpdo;
       highest = std::max(highest, p->command);
+      if (p->controlword == 0x1F) ++edges[p->node.value()];
     }
   }
   for (unsigned node : {1U, 2U}) {
     EXPECT_EQ(mapped[node], 0x607A0020U) << "node " << node << ": RPDO1 maps the target position";
     EXPECT_EQ(mode[node], 8U) << "node " << node << ": 0x6060 cyclic synchronous position";
     EXPECT_EQ(display[node], 8U) << "node " << node << ": 0x6061 read back";
+    EXPECT_EQ(method[node], 19U) << "node " << node << ": 0x6098, the homing method";
+    EXPECT_EQ(to_homing[node], kTrials) << "node " << node << ": homing mode before each trial";
+    EXPECT_EQ(to_csp[node], kTrials + 1) << "node " << node << ": csp at bring-up and after";
+    EXPECT_GE(edges[node], kTrials) << "node " << node << ": the start edge of each homing";
   }
   EXPECT_GE(rpdo + dumped.dropped, 2U * kTrials * 201U);
   EXPECT_GT(highest, 50000) << "set-points of several cm";

@@ -234,7 +234,7 @@ TEST(DaemonProcess, CheckConfigAcceptsTheShippedFilesAndNamesTheKeyOfABrokenOne)
     Process d({kDaemon, "--check-config", example}, dir + "/check.out", dir + "/check.err");
     const auto st = d.wait(20.0);
     EXPECT_TRUE(st.exited && st.code == 2) << test::describe(st) << "\n" << d.err();
-    EXPECT_NE(d.err().find("14 values in all are still to be measured"), std::string::npos)
+    EXPECT_NE(d.err().find("16 values in all are still to be measured"), std::string::npos)
         << d.out() << d.err();
   }
   struct Broken {

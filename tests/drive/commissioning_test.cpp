@@ -9,8 +9,7 @@
 
 #include <gtest/gtest.h>
 
-#include "trial_harness.hpp"
-#include <akfilc/can/in_memory_bus.hpp>
+#include "bench.hpp"
 
 using namespace akfilc;
 using namespace akfilc::drive;
@@ -18,74 +17,8 @@ namespace co = can::canopen;
 
 namespace {
 
-DriveSimConfig sim_config() {
-  return load_drive_sim_config(std::string(AKFILC_SOURCE_DIR) + "/config/drive-sim.yaml").config;
-}
-
-// Master and drives on one in-memory bus, advanced 10 ms per step; a spy records every frame.
-class Bench {
- public:
-  explicit Bench(const DriveSimConfig& sim, MasterConfig m = {}, bool boot = true)
-      : bus_(4096),
-        master_ep_(bus_.connect()),
-        sim_ep_(bus_.connect()),
-        spy_(bus_.connect()),
-        sim_(sim),
-        master_(*master_ep_, fill(std::move(m), sim)) {
-    if (boot) sim_.boot(*sim_ep_, t_);
-    booted_ = boot;
-  }
-  static MasterConfig fill(MasterConfig m, const DriveSimConfig& sim) {
-    if (m.axes.empty()) m = test::master_config(sim, 0.5);
-    m.sdo = {0.05, 2};
-    return m;
-  }
-  /// Steps until the bring-up is done or failed; boots the drives at `boot_at` s if not yet.
-  CanMaster::BringUp bring_up(double timeout, double boot_at = 0.0) {
-    master_.begin_bring_up(t_, timeout);
-    for (int i = 0; i < 100000; ++i) {
-      if (!booted_ && t_ >= boot_at) {
-        sim_.boot(*sim_ep_, t_);
-        booted_ = true;
-      }
-      master_.poll(t_);
-      const CanMaster::BringUp r = master_.bring_up_step(t_);
-      if (r != CanMaster::BringUp::pending) return r;
-      can::Frame f;
-      while (booted_ && !sim_ep_->receive(f, std::chrono::nanoseconds(0)))
-        sim_.on_frame(f, *sim_ep_, t_);
-      if (booted_) sim_.on_time(*sim_ep_, t_);
-      t_ += 0.01;
-    }
-    return CanMaster::BringUp::pending;
-  }
-  std::vector<can::Frame> frames() {
-    can::Frame f;
-    while (!spy_->receive(f, std::chrono::nanoseconds(0))) frames_.push_back(f);
-    return frames_;
-  }
-  /// Frames that could move a drive: NMT start, RPDO1, SYNC.
-  std::size_t motion_frames() {
-    std::size_t n = 0;
-    for (const auto& f : frames()) {
-      const co::DecodeResult r = co::decode(f);
-      if (r.get<co::Sync>() || r.get<co::Rpdo1>()) ++n;
-      if (const auto* m = r.get<co::Nmt>(); m && m->command == co::NmtCommand::start) ++n;
-    }
-    return n;
-  }
-  CanMaster& master() { return master_; }
-  DriveSimulator& sim() { return sim_; }
-
- private:
-  can::InMemoryBus bus_;
-  std::unique_ptr<can::InMemoryEndpoint> master_ep_, sim_ep_, spy_;
-  DriveSimulator sim_;
-  CanMaster master_;
-  double t_ = 100.0;
-  bool booted_ = false;
-  std::vector<can::Frame> frames_;
-};
+using test::Bench;
+using test::sim_config;
 
 std::string why(CanMaster& m) {
   return std::string(to_string(m.fault().fault)) + ": " + describe(m.fault().sdo);
@@ -318,3 +251,37 @@ TEST(Commissioning, ADriveThatNeverAnswersFailsAtTheBringUpTimeoutNamingTheObjec
 }
 
 }  // namespace
+
+// 0x60A8 SI unit position, where the drive reports a length: the configured metres per count
+// must be that unit, or nothing moves; a drive that counts in other units, or lacks the object,
+// is not checked.
+TEST(Commissioning, APositionStepThatIsNotTheDrivesLengthUnitIsRefusedNamingBoth) {
+  const DriveSimConfig sim = sim_config();  // 1e-6 m a count: 0x60A8 = 0xFA010000
+  for (const double step : {1.0e-5, 2.5e-6}) {
+    MasterConfig m = test::master_config(sim, 0.5);
+    m.axes[1].position_step = step;
+    Bench b(sim, m);
+    ASSERT_EQ(b.bring_up(10.0), CanMaster::BringUp::failed) << step;
+    const FaultReport& f = b.master().fault();
+    EXPECT_EQ(f.axis, 1);
+    EXPECT_EQ(f.sdo.kind, SdoFailure::Kind::unit) << why(b.master());
+    EXPECT_EQ(describe(f.sdo),
+              std::string("node 2: 0x60A8:00 (SI unit position) is 0xFA010000: the drive counts "
+                          "0x6064 in 1e-6 m, but axes[].position_step is ") +
+                  (step == 1.0e-5 ? "1e-5 m" : "no power of ten of a metre"));
+    EXPECT_EQ(b.motion_frames(), 0U);
+  }
+  // Revolutions (0x41 is no length), or no object at all: not the master's to judge.
+  MasterConfig m = test::master_config(sim, 0.5);
+  m.axes[0].position_step = 2.5e-6;
+  DriveSimConfig revolutions = sim;
+  revolutions.faults.sdo.push_back(
+      {DriveFaults::Sdo::Kind::wrong_value, sim.axes[0].node, 0x60A8, 0, 0xFC410000});
+  Bench r(revolutions, m);
+  EXPECT_EQ(r.bring_up(10.0), CanMaster::BringUp::done) << why(r.master());
+  DriveSimConfig none = sim;
+  none.faults.sdo.push_back(
+      {DriveFaults::Sdo::Kind::abort, 0, 0x60A8, 0, co::sdo_abort_code::kNoObject});
+  Bench n(none, m);
+  EXPECT_EQ(n.bring_up(10.0), CanMaster::BringUp::done) << why(n.master());
+}

@@ -6,8 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "trial_harness.hpp"
-#include <akfilc/can/in_memory_bus.hpp>
+#include "bench.hpp"
 
 using namespace akfilc;
 using namespace akfilc::drive;
@@ -15,32 +14,15 @@ namespace co = can::canopen;
 
 namespace {
 
-// Master and drives on one in-memory bus in one thread, 10 ms of simulated time per step.
+// The bring-up on the bench: its result, the fault, and the frames that could move a drive (SYNC,
+// RPDO1) sent before the end (an NMT start is allowed: commissioning was done).
 CanMaster::BringUp bring_up(const DriveSimConfig& sim, const MasterConfig& m, FaultReport& fault,
                             std::size_t& motion) {
-  can::InMemoryBus bus(4096);
-  auto master_ep = bus.connect();
-  auto sim_ep = bus.connect();
-  auto spy = bus.connect();
-  DriveSimulator drives(sim);
-  MasterConfig cfg = m;
-  cfg.sdo = {0.05, 2};
-  CanMaster master(*master_ep, cfg);
-  double t = 100.0;
-  drives.boot(*sim_ep, t);
-  master.begin_bring_up(t, 10.0);
-  CanMaster::BringUp r = CanMaster::BringUp::pending;
-  for (int i = 0; i < 5000 && r == CanMaster::BringUp::pending; ++i, t += 0.01) {
-    master.poll(t);
-    r = master.bring_up_step(t);
-    can::Frame f;
-    while (!sim_ep->receive(f, std::chrono::nanoseconds(0))) drives.on_frame(f, *sim_ep, t);
-    drives.on_time(*sim_ep, t);
-  }
-  fault = master.fault();
+  test::Bench b(sim, m);
+  const CanMaster::BringUp r = b.bring_up(10.0);
+  fault = b.master().fault();
   motion = 0;
-  can::Frame f;
-  while (!spy->receive(f, std::chrono::nanoseconds(0))) {
+  for (const can::Frame& f : b.frames()) {
     const co::DecodeResult d = co::decode(f);
     if (d.get<co::Sync>() || d.get<co::Rpdo1>()) ++motion;
   }

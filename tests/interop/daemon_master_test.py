@@ -88,10 +88,10 @@ def expected_writes():
 
 
 def expected_requests():
-    """Every SDO request: reads of 0x1000 and the identity, each write read back, the software
-    position limits 0x607D read before the mode is written, then 0x6061."""
+    """Every SDO request: reads of 0x1000, the identity and the position unit 0x60A8, each write
+    read back, the software position limits 0x607D read before the mode is written, then 0x6061."""
     up, down = 2, 1
-    r = [(up, 0x1000, 0)] + [(up, 0x1018, s) for s in range(1, 5)]
+    r = [(up, 0x1000, 0)] + [(up, 0x1018, s) for s in range(1, 5)] + [(up, 0x60A8, 0)]
     for index, sub, _ in expected_writes():
         if index == 0x6060:
             r += [(up, 0x607D, 1), (up, 0x607D, 2)]

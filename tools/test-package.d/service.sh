@@ -50,6 +50,7 @@ measured_config() {
       v["position_step", 1] = v["position_step", 2] = "1.0e-6"
       v["u_max", 1] = v["u_max", 2] = 1000
       v["following_error_max", 1] = v["following_error_max", 2] = 0.3
+      v["method", 1] = v["method", 2] = 37
       if (!((key, axis) in v)) { print "no value for " key > "/dev/stderr"; exit 1 }
       sub(/MEASURE .*/, v[key, axis])
     }

@@ -55,7 +55,10 @@ inline constexpr std::uint16_t kPositionActualValueObject = 0x6064;
 inline constexpr std::uint16_t kDriveCommandObject = 0x2000;    // RPDO1's target, see above
 inline constexpr std::uint16_t kTargetPositionObject = 0x607A;  // ... in csp
 inline constexpr std::int8_t kModeDriveCommand = -1;            // 0x6060 value for that mode
-inline constexpr std::int8_t kModeCsp = 8;  // 0x6060: cyclic synchronous position (CiA 402)
+inline constexpr std::int8_t kModeCsp = 8;     // 0x6060: cyclic synchronous position (CiA 402)
+inline constexpr std::int8_t kModeHoming = 6;  // 0x6060: homing mode (CiA 402-2 section 10)
+inline constexpr std::uint16_t kHomingMethodObject = 0x6098;  // INTEGER8
+inline constexpr std::uint16_t kHomingSpeedsObject = 0x6099;  // :01 search for the switch, u32
 
 /// The object RPDO1's command maps in a mode of operation (0x6060), see above.
 [[nodiscard]] constexpr std::uint16_t command_object(std::int8_t mode) noexcept {

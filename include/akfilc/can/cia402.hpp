@@ -54,6 +54,9 @@ inline constexpr std::uint16_t kWarning = 1U << 7;
 inline constexpr std::uint16_t kRemote = 1U << 9;  // controlword is obeyed
 inline constexpr std::uint16_t kTargetReached = 1U << 10;
 inline constexpr std::uint16_t kInternalLimitActive = 1U << 11;
+// In homing mode (0x6061 = 6): bit 12 homing attained, bit 13 homing error (CiA 402-2 10.3).
+inline constexpr std::uint16_t kHomingAttained = 1U << 12;
+inline constexpr std::uint16_t kHomingError = 1U << 13;
 // The bits that tell the state: states with a defined bit 5 use 0x006F, the others 0x004F.
 inline constexpr std::uint16_t kMaskWithQuickStop = 0x006F;
 inline constexpr std::uint16_t kMaskWithoutQuickStop = 0x004F;
@@ -67,6 +70,7 @@ inline constexpr std::uint16_t kQuickStop = 1U << 2;  // 0: quick stop
 inline constexpr std::uint16_t kEnableOperation = 1U << 3;
 inline constexpr std::uint16_t kFaultReset = 1U << 7;  // acts on its rising edge
 inline constexpr std::uint16_t kHalt = 1U << 8;
+inline constexpr std::uint16_t kHomingStart = 1U << 4;  // homing mode: starts on its rising edge
 
 inline constexpr std::uint16_t kShutdown = 0x0006;
 inline constexpr std::uint16_t kSwitchOnCommand = 0x0007;  // also "disable operation"

@@ -70,6 +70,8 @@ class YamlMap {
                               Range range = Range::any());
   std::optional<YamlMap> map(const std::string& key);
   std::vector<YamlMap> list(const std::string& key);
+  /// The key holds a mapping (and not a scalar or a list).
+  bool is_map(const std::string& key) const;
 
   /// Rejects every key that was not read.
   void finish() const;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <akfilc/drive/commissioning.hpp>
+#include <akfilc/drive/homing.hpp>
 #include <akfilc/estimation/parameter_filter.hpp>
 #include <akfilc/estimation/predictor.hpp>
 #include <akfilc/estimation/state_filter.hpp>
@@ -44,6 +45,7 @@ struct AxisConfig {
   drive::ExpectedIdentity identity;  ///< checked against the drive's 0x1018 at bring-up
   std::vector<drive::SdoWrite> sdo;  ///< drive-specific writes at bring-up, each read back
   std::string eds;  ///< the drive's EDS (CiA 306), absolute; empty: none to check against
+  drive::HomingConfig homing{};  ///< before each trial: the edge, or CiA 402 homing by method
   /// The within-trial correction: learning.within_trial, or the axis's own block over it.
   WithinTrialConfig within_trial;
 };

@@ -39,7 +39,10 @@ enum class FaultReason : std::uint8_t {
   boot_up,
   divergence,
   error_passive,
-  commissioning,  ///< a drive's SDO commissioning failed (Event::sdo says which object, why)
+  commissioning,   ///< a drive's SDO commissioning failed (Event::sdo says which object, why)
+  homing_error,    ///< statusword bit 13 in homing mode (Event::code: the statusword)
+  homing_timeout,  ///< homing not attained within axes[].homing.timeout
+  homing_mode,     ///< the switch to homing mode or back failed (Event::sdo says why)
 };
 const char* to_string(FaultReason r) noexcept;
 

@@ -21,6 +21,7 @@
 #include <akfilc/can/canopen.hpp>
 #include <akfilc/can/cia402.hpp>
 #include <akfilc/drive/commissioning.hpp>
+#include <akfilc/drive/homing.hpp>
 #include <akfilc/drive/sdo_client.hpp>
 #include <akfilc/drive/sdo_failure.hpp>
 
@@ -31,8 +32,10 @@ inline constexpr std::size_t kMaxAxes = 8;
 // The homing handshake of the drive-command mode -1 (docs/can-protocol.md, "Homing and SYNC
 // #0"): controlword bit 4 is operation-mode specific in CiA 402; here its rising edge homes the
 // axis for the next trial.
-inline constexpr std::uint16_t kControlwordHome = 1U << 4;   ///< rising edge: home, next trial
-inline constexpr std::uint16_t kStatuswordHomed = 1U << 12;  ///< the axis is homed for a trial
+/// Rising edge: home, next trial (the bit homing mode's start uses).
+inline constexpr std::uint16_t kControlwordHome = can::cia402::cw::kHomingStart;
+/// The axis is homed for a trial (the bit homing mode's "attained" uses).
+inline constexpr std::uint16_t kStatuswordHomed = can::cia402::sw::kHomingAttained;
 
 /// Seconds on the steady clock: the time base of every `now` here.
 double monotonic_seconds() noexcept;
@@ -47,6 +50,7 @@ struct MasterAxisConfig {
   std::int8_t mode = can::canopen::kModeDriveCommand;  ///< 0x6060: what RPDO1's command is
   /// The trials' lowest and highest position [counts], checked against 0x607D; none: unchecked.
   std::optional<std::array<std::int32_t, 2>> travel{};
+  HomingConfig homing{};  ///< before each trial: the edge, or CiA 402 homing by method
 };
 
 struct MasterConfig {
@@ -74,7 +78,10 @@ enum class MasterFault : std::uint8_t {
   bus_off,
   error_passive,  ///< the controller's error counters passed 127: the bus is failing
   boot_up,
-  commissioning,  ///< an SDO of the bring-up failed or read back a wrong value (FaultReport::sdo)
+  commissioning,   ///< an SDO of the bring-up failed or read back a wrong value (FaultReport::sdo)
+  homing_error,    ///< the drive reported homing error (statusword bit 13, in emcy_code)
+  homing_timeout,  ///< homing not attained in time (FaultReport::sdo: a mode switch in progress)
+  homing_mode,     ///< the switch to homing mode or back failed (FaultReport::sdo says why)
 };
 std::string_view to_string(MasterFault f) noexcept;
 
@@ -82,7 +89,7 @@ std::string_view to_string(MasterFault f) noexcept;
 struct FaultReport {
   MasterFault fault = MasterFault::none;
   int axis = -1;
-  std::uint16_t emcy_code = 0;
+  std::uint16_t emcy_code = 0;  ///< the EMCY error code; homing_error: the statusword
   std::uint8_t emcy_register = 0;
   double silence = 0.0;  ///< heartbeat_lost: s since the node's last heartbeat, when judged
   SdoFailure sdo;        ///< commissioning: which object and why
@@ -118,9 +125,15 @@ class CanMaster {
   /// resets drive faults with the controlword's fault-reset edge and NMT-starts a node that
   /// rebooted). The caller makes sure that the cause is gone (e.g. the bus is no longer bus-off).
   void recover(double now, double timeout) noexcept;
-  /// Send the homing edge to every axis (the drives start their next trial); the next SYNC
-  /// reports y(0).
-  void home(double now);
+  /// Homes every axis before a trial (homing.hpp): begin, then homing_step() once per tick
+  /// after poll() until done (the next SYNC reports y(0)) or failed (see fault()). Axes homed by
+  /// method first; the edge axes get their edge in the step that returns done. Real-time safe.
+  enum class Homing : std::uint8_t { pending, done, failed };
+  void begin_homing(double now) noexcept;
+  Homing homing_step(double now) noexcept;
+  /// begin_homing and homing_step until done or failed, pumping ticks every `period` s: for
+  /// tools and tests, like bring_up().
+  bool home(double now, double period = 0.0);
 
   // ---- per tick (real-time safe) ----
   /// Reads everything that has arrived, without waiting. `now`: seconds, steady clock.
@@ -170,6 +183,7 @@ class CanMaster {
     if (f) (void)bus_.send(*f);
   }
   int axis_of(unsigned node) const noexcept;
+  void raise_homing(std::size_t axis) noexcept;
 
   can::Bus& bus_;
   MasterConfig config_;
@@ -180,6 +194,8 @@ class CanMaster {
   std::array<double, kMaxAxes> last_heartbeat_{};
   std::array<bool, kMaxAxes> heartbeat_seen_{};
   std::array<Commissioning, kMaxAxes> commission_{};
+  std::array<AxisHoming, kMaxAxes> homing_{};
+  bool homing_active_ = false;
   bool heartbeat_deferred_ = false;  ///< the last check found a timeout and gave it grace
   can::canopen::Decoder decoder_;
   FaultReport fault_;

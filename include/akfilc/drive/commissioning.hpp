@@ -25,6 +25,15 @@ struct SdoWrite {
   std::uint16_t data_type = 0x0007;  ///< CiA 306 DataType (0x0005 UNSIGNED8, ...): for the EDS
 };
 
+/// How an axis homes before each trial (homing.hpp): by the edge, or by a CiA 402 method whose
+/// objects the commissioning writes.
+struct HomingConfig {
+  enum class Kind : std::uint8_t { edge, method } kind = Kind::edge;
+  std::int8_t method = 37;  ///< 0x6098, written at bring-up
+  double timeout = 30.0;    ///< s from the start of the homing to the cyclic mode back
+  std::uint32_t speed = 0;  ///< 0x6099:01 [position units/s], written at bring-up; 0: the drive's
+};
+
 /// The identity 0x1018 the configuration expects; unset entries are read, not checked.
 struct ExpectedIdentity {
   std::optional<std::uint32_t> vendor_id, product_code, revision, serial;
@@ -42,7 +51,15 @@ struct CommissioningStep {
   /// read: how the value is judged. equal: the masked bits equal value; travel_min/_max: a
   /// software position limit 0x607D (INTEGER32) that must not cut into the trial's travel, value
   /// its lowest / highest position in counts (both limits 0: the drive sets none).
-  enum class Check : std::uint8_t { equal, travel_min, travel_max } check = Check::equal;
+  /// position_unit: the SI unit position 0x60A8 (UNSIGNED32: the exponent in bits 24-31, the
+  /// unit in 16-23, 0x01 metre) must be the configured position step where it is a length;
+  /// value: the step's own encoding, 0 where it is no power of ten of a metre.
+  enum class Check : std::uint8_t {
+    equal,
+    travel_min,
+    travel_max,
+    position_unit
+  } check = Check::equal;
   /// An object the drive may lack: a read answered "no object" or "no sub-index", or a mapping
   /// entry refused as not mappable, is skipped.
   bool optional = false;
@@ -61,8 +78,16 @@ struct CommissioningConfig {
   /// The positions the trials move through, in counts of 0x6064 (lowest, highest): checked
   /// against the drive's software position limits 0x607D where it reports them.
   std::optional<std::array<std::int32_t, 2>> travel;
+  /// Metres per count of 0x6064, checked against 0x60A8 where the drive has it; 0: unchecked.
+  double position_step = 0.0;
+  /// By method: 0x6098 is written, and 0x6099:01 where the speed is not 0.
+  HomingConfig homing{};
 };
 std::vector<CommissioningStep> commissioning_plan(const CommissioningConfig& c);
+/// 0x6060 written and 0x6061 read back: a switch of the mode of operation (homing.hpp).
+std::vector<CommissioningStep> mode_switch_plan(std::int8_t mode);
+/// 0x60A8's value for a position step of a power of ten of a metre (1e-6: 0xFA010000), else 0.
+std::uint32_t si_unit_position(double position_step) noexcept;
 
 /// 0x60C2 for a period: value (1..255) and index (value 10^index s), the coarsest index that
 /// gives the period exactly: 0.01 s -> 1, -2; 0.0025 s -> 25, -4.
@@ -97,6 +122,7 @@ class Commissioning {
   std::optional<can::Frame> next_step(double now) noexcept;
   bool check_value(const CommissioningStep& s, std::uint32_t v) noexcept;
   bool check_travel(const CommissioningStep& s, std::int32_t max) noexcept;
+  bool check_unit(const CommissioningStep& s, std::uint32_t v) noexcept;
   void fail_value(SdoFailure::Kind kind, std::uint8_t subindex, std::uint32_t expected,
                   std::uint32_t actual, std::uint32_t mask) noexcept;
   /// The number of mapped objects written after entries were left out, else the step's value.

@@ -15,6 +15,7 @@ struct SdoFailure {
     protocol,  ///< the drive's answer broke the SDO protocol; the master aborted (abort_code)
     mismatch,  ///< the value read back (actual) is not the one written or expected
     limit,     ///< a software position limit (actual) cuts into the trial's travel (expected)
+    unit,      ///< 0x60A8 (actual) is another length unit than position_step's (expected, 0: none)
   } kind = Kind::none;
   std::uint8_t node = 0;
   bool writing = false;  ///< the transfer that failed was a write (else a read)

@@ -68,6 +68,14 @@ class LatencyHistogram {
     max_ns_.store(0, std::memory_order_relaxed);
   }
 
+  /// The upper edge of bin b in microseconds (the overflow bin: 1e9).
+  static double upper_us(std::size_t b) noexcept {
+    if (b < 1000) return static_cast<double>(b + 1);
+    if (b < 1900) return 1000.0 + 10.0 * static_cast<double>(b - 1000 + 1);
+    if (b < 2800) return 10000.0 + 100.0 * static_cast<double>(b - 1900 + 1);
+    return 1e9;
+  }
+
  private:
   static std::size_t bin(std::int64_t ns) noexcept {
     const std::int64_t us = ns < 0 ? 0 : ns / 1000;
@@ -75,12 +83,6 @@ class LatencyHistogram {
     if (us < 10000) return 1000 + static_cast<std::size_t>((us - 1000) / 10);
     if (us < 100000) return 1900 + static_cast<std::size_t>((us - 10000) / 100);
     return kBins - 1;
-  }
-  static double upper_us(std::size_t b) noexcept {
-    if (b < 1000) return static_cast<double>(b + 1);
-    if (b < 1900) return 1000.0 + 10.0 * static_cast<double>(b - 1000 + 1);
-    if (b < 2800) return 10000.0 + 100.0 * static_cast<double>(b - 1900 + 1);
-    return 1e9;
   }
   std::array<std::atomic<std::uint64_t>, kBins> bins_{};
   std::atomic<std::uint64_t> count_{0};

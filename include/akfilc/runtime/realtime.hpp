@@ -24,6 +24,12 @@ struct RealtimeResult {
   int affinity_errno = 0;
 };
 
+/// Keeps the calling thread, and every thread it starts from now on, off `cpu`: the loop's CPU
+/// then runs the loop (which pins itself there) and what follows it, not the daemon's other work,
+/// whose system calls a kernel without full preemption finishes before the loop can wake.
+/// False (and nothing changed) for cpu < 0 or where no other CPU is allowed.
+bool keep_off_cpu(int cpu) noexcept;
+
 /// Applies the request to the calling thread (and mlockall to the process), and touches
 /// `stack_bytes` of stack so that the loop never page-faults on it. Never fails: what is refused
 /// is reported, and the thread runs as an ordinary one.

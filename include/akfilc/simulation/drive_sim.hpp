@@ -9,8 +9,12 @@
 //   - CiA 402 power state machine driven by RPDO1's controlword; the drive command (0x2000) is
 //     applied only in Operation enabled.
 //   - Homing: a rising edge of controlword bit 4 (operation-mode specific in CiA 402; in the
-//     drive-command mode -1 it means "home") homes the axis to x0 and starts the next trial of
+//     cyclic modes here it means "home") homes the axis to x0 and starts the next trial of
 //     the plant (trial first_trial, first_trial + 1, ...). Statusword bit 12 reads "homed".
+//     In homing mode 6 the edge starts the method of 0x6098: 35 and 37 (current position) home
+//     at once; 17-30 (a limit or home switch, here at x0) move there at 0x6099:01 per SYNC
+//     period first. Bits 12 (attained), 13 (error) and 10 (target reached) report it; the plant
+//     does not step in mode 6.
 //   - Per SYNC: apply the drive command received since the previous SYNC for one sample of the
 //     plant (the first SYNC after homing applies none and reports y(0)), sample the position,
 //     send TPDO1. So SYNC #k of a trial reports y(k): the trial is the lifted system of the spec.
@@ -28,6 +32,7 @@
 #include <atomic>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -62,8 +67,9 @@ class DriveSimulator {
   void on_time(can::Bus& bus, double now);
   double next_deadline() const;
 
-  /// Runs until `stop` is set: poll on the bus descriptor, frames and heartbeats.
-  void run(can::Bus& bus, const std::atomic<bool>& stop);
+  /// Runs until `stop` is set: poll on the bus descriptor, frames and heartbeats; `each`, if
+  /// given, before every wait (e.g. to follow another thread's CPU).
+  void run(can::Bus& bus, const std::atomic<bool>& stop, const std::function<void()>& each = {});
 
   const DriveSimStats& stats() const { return stats_; }
   /// Trial the node is in (-1 before its first homing).
@@ -87,6 +93,10 @@ class DriveSimulator {
     int sample = 0;           ///< k of the last reported y(k)
     bool y0_pending = false;  ///< homed, y(0) not yet reported
     bool homed = false;
+    /// Homing mode 6: the move in progress, and how the last homing ended.
+    bool homing_moving = false;
+    bool homing_attained = false;
+    bool homing_error = false;
     std::int32_t position = 0;
     bool emcy_sent = false;
     std::deque<can::Frame> delayed;
@@ -100,6 +110,12 @@ class DriveSimulator {
   void reboot(Node& n, can::Bus& bus, double now);
   void on_nmt(const can::canopen::Nmt& nmt, can::Bus& bus, double now);
   void on_rpdo(const can::canopen::Rpdo1& pdo);
+  /// Home to x0 and start the plant's next trial (the edge, or a homing method's end).
+  void home(Node& n);
+  /// Homing mode: the controlword's start edge, and one SYNC period of the homing move.
+  void start_homing(Node& n);
+  void step_homing(Node& n);
+  std::uint16_t statusword(const Node& n) const;
   void on_sdo(const can::canopen::Sdo& sdo, can::Bus& bus, double now);
   void send_tpdo(Node& n, can::Bus& bus, double now, std::int32_t reported, std::uint8_t counter);
   double heartbeat_period(const Node& n) const;
@@ -135,5 +151,7 @@ namespace akfilc::drive {
 /// config/drive-sim.yaml and the daemon's simulated bus.
 DriveIdentity read_identity(YamlMap& m);
 std::vector<DriveFaults::Sdo> read_sdo_faults(YamlMap& faults);
+/// The `homing` map of a faults map ({kind: error | stall, node, trial}).
+DriveFaults::Homing read_homing_fault(YamlMap& faults);
 
 }  // namespace akfilc::drive

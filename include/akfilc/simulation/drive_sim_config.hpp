@@ -72,6 +72,13 @@ struct DriveFaults {
     std::uint32_t value = 0;
   };
   std::vector<Sdo> sdo;
+  /// A homing by method that fails (faults.homing): error sets statusword bit 13, stall never
+  /// attains, at the homing that would start `trial` (-1: every homing) of `node` (0: the first).
+  struct Homing {
+    enum class Kind : std::uint8_t { none, error, stall } kind = Kind::none;
+    unsigned node = 0;
+    int trial = -1;
+  } homing;
 };
 
 /// The identity object 0x1018 the nodes report (the serial number is each node's id added to

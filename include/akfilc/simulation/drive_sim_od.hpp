@@ -18,10 +18,12 @@ inline constexpr std::uint32_t kPdoNoRtr = 1U << 30;    ///< PDO COB-ID bit 30: 
 /// the node's COB-IDs.
 inline constexpr std::uint16_t kNodeIdObject = 0x2002;
 
-/// software_limits: 0x607D:01/02 at power-on [counts] (both 0: none).
+/// software_limits: 0x607D:01/02 at power-on [counts] (both 0: none); si_unit_position: 0x60A8
+/// (0xFA010000: a micrometre a count; 0: no unit, for a step that is no power of ten of a metre).
 ObjectDictionary make_drive_dictionary(unsigned node, const DriveIdentity& identity,
                                        double heartbeat_period,
-                                       std::array<std::int32_t, 2> software_limits = {});
+                                       std::array<std::int32_t, 2> software_limits = {},
+                                       std::uint32_t si_unit_position = 0xFA010000);
 
 /// An SDO server over a dictionary: expedited and segmented transfers, one at a time, with the
 /// faults of DriveFaults::Sdo for this node.

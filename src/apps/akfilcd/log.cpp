@@ -103,6 +103,21 @@ void log_fault(const daemon::Event& e, const daemon::DaemonConfig& c) {
   } else if (e.reason == daemon::FaultReason::commissioning) {
     spdlog::error("FAULT at bring-up: {}{}: {}; nothing moved, drives disabled",
                   daemon::to_string(e.reason), axis, drive::describe(e.sdo));
+  } else if (e.reason == daemon::FaultReason::homing_error) {
+    spdlog::error(
+        "FAULT before trial {}: {}{} (statusword 0x{:04X}: bit 13 in homing mode); drives "
+        "quick-stopped and disabled",
+        e.trial, daemon::to_string(e.reason), axis, e.code);
+  } else if (e.reason == daemon::FaultReason::homing_timeout ||
+             e.reason == daemon::FaultReason::homing_mode) {
+    std::string why;
+    if (e.reason == daemon::FaultReason::homing_timeout && e.axis >= 0)
+      why = fmt::format("not attained within {} s (axes[].homing.timeout)",
+                        c.axes[static_cast<std::size_t>(e.axis)].homing.timeout);
+    if (e.sdo.kind != drive::SdoFailure::Kind::none)
+      why += (why.empty() ? "" : "; ") + drive::describe(e.sdo);
+    spdlog::error("FAULT before trial {}: {}{}: {}; drives quick-stopped and disabled", e.trial,
+                  daemon::to_string(e.reason), axis, why);
   } else if (e.reason == daemon::FaultReason::following_error) {
     spdlog::error("FAULT in trial {}: {}{} ({:.4f} m); drives quick-stopped and disabled", e.trial,
                   daemon::to_string(e.reason), axis, e.value);

@@ -78,18 +78,29 @@ void log_persist_summary(const daemon::DaemonConfig& cfg, const daemon::PersistS
   }
 }
 
-// One machine-readable line for tools (tools/latency-bench, --loopstats).
+// One machine-readable line for tools (tools/latency-bench, --loopstats). The wake-up histogram
+// at its end (upper bin edge in us:count, non-empty bins) lets a tool pool several runs exactly.
 void print_loopstats(const runtime::LoopStats& st, double cycles, double cpu_percent) {
   std::printf(
       "LOOPSTATS cycles=%llu p50_us=%.1f p99_us=%.1f max_us=%.1f exec_avg_us=%.2f "
       "exec_max_us=%.2f "
-      "overruns=%llu missing=%llu cpu_percent=%.2f\n",
+      "overruns=%llu missing=%llu cpu_percent=%.2f wakeup_hist=",
       static_cast<unsigned long long>(st.cycles.load()), st.wakeup.quantile_us(0.5),
       st.wakeup.quantile_us(0.99), static_cast<double>(st.wakeup.max_ns()) / 1e3,
       static_cast<double>(st.exec_sum_ns.load()) / cycles / 1e3,
       static_cast<double>(st.exec_max_ns.load()) / 1e3,
       static_cast<unsigned long long>(st.overruns.load()),
       static_cast<unsigned long long>(st.missing_feedback.load()), cpu_percent);
+  runtime::LatencyHistogram::Bins bins{};
+  st.wakeup.copy_to(bins);
+  const char* sep = "";
+  for (std::size_t b = 0; b < bins.size(); ++b) {
+    if (bins[b] == 0) continue;
+    std::printf("%s%.0f:%llu", sep, runtime::LatencyHistogram::upper_us(b),
+                static_cast<unsigned long long>(bins[b]));
+    sep = ",";
+  }
+  std::printf("\n");
   std::fflush(stdout);
 }
 
