@@ -27,7 +27,8 @@ std::string to_string(PredictorKind kind) {
 
 namespace {
 
-constexpr int kAll = Predictor::kCandidates - 1;
+constexpr int kAll = 3;       ///< the trend of rho, beta and o
+constexpr int kResponse = 4;  ///< the response trend
 
 /// Which quantities [rho, beta, o] candidate c extrapolates.
 bool extrapolates(int candidate, int quantity) {
@@ -78,6 +79,7 @@ Predictor::Predictor(PredictorKind kind, const ArxModel& nominal, const Predicto
       nominal_(nominal),
       cfg_(config),
       current_(nominal),
+      previous_(nominal),
       prediction_(nominal),
       choice_(kind == PredictorKind::trend ? kAll : 0) {
   const Eigen::Vector3d q = quantities(nominal);
@@ -125,6 +127,7 @@ void Predictor::observe(const TrialEstimate& estimate, const TrialSignals* signa
   remember(signals);
   update_trend(quantities(estimate.model), variances(estimate));
   ++observations_;
+  previous_ = current_;
   current_ = estimate.model;
   if (kind_ == PredictorKind::automatic && scored_ >= cfg_.min_evidence) decide();
   update_prediction();
@@ -142,7 +145,7 @@ void Predictor::score(const TrialSignals& s) {
   const double lambda = cfg_.forgetting;
   weight_sum_ = lambda * weight_sum_ + 1.0;
   for (int c = 0; c < kCandidates; ++c) {
-    const Eigen::VectorXd y_hat = base + simulate(candidates_[c], s.x0, s.applied);
+    const Eigen::VectorXd y_hat = base + forecast_response(forecast_of(c), s.x0, s.applied);
     double sum = 0.0;
     int n = 0;
     for (Eigen::Index k = 0; k < N; ++k) {
@@ -221,6 +224,19 @@ ArxModel Predictor::candidate_model(int candidate) const {
   return rescaled(current_, p(0), p(1), p(2));
 }
 
+// The response trend extrapolates only between two estimates that both pass the guard (before the
+// second estimate previous_ is the nominal model, and the trend waits for it).
+Forecast Predictor::forecast_of(int candidate) const {
+  Forecast f{candidates_[candidate], candidates_[candidate], 0.0};
+  if (candidate == kResponse && observations_ >= 2 &&
+      model_problem(current_, nominal_, cfg_.guard()).empty() &&
+      model_problem(previous_, nominal_, cfg_.guard()).empty()) {
+    f.previous = previous_;
+    f.extrapolation = 1.0;
+  }
+  return f;
+}
+
 void Predictor::update_prediction() {
   const ArxModel fallback =
       model_problem(current_, nominal_, cfg_.guard()).empty() ? current_ : nominal_;
@@ -249,7 +265,7 @@ std::vector<double> Predictor::rates() const {
 
 std::string Predictor::describe() const {
   static const char* const kLabels[kCandidates] = {"hold", "trend:o", "trend:gain,o",
-                                                   "trend:pole,gain,o"};
+                                                   "trend:pole,gain,o", "trend:response"};
   if (kind_ != PredictorKind::automatic) return to_string(kind_);
   return std::string("auto(") + kLabels[choice_] + ")";
 }

@@ -16,10 +16,14 @@ ArxModel get_model(const ArxModel& shape, const double*& in) {
   return m;
 }
 constexpr std::size_t kHead = 5;
+constexpr int kFirstCandidates = 4;  ///< the candidates of the layout's middle part
 }  // namespace
 
 // Layout: observations, scored, guarded, weight_sum, choice, current theta, prediction theta,
-// then per quantity x (2) and P (4), then per candidate its score and its model's theta.
+// then per quantity x (2) and P (4), then for the first four candidates its score and its model's
+// theta, the last trial's signals, and last the response trend: its score, its model's theta and
+// the previous estimate's theta. A state without that tail (written before the response trend)
+// loads with the response trend starting from hold's score.
 std::vector<double> Predictor::export_state() const {
   std::vector<double> out{static_cast<double>(observations_), static_cast<double>(scored_),
                           static_cast<double>(guarded_), weight_sum_, static_cast<double>(choice_)};
@@ -28,7 +32,7 @@ std::vector<double> Predictor::export_state() const {
   for (int j = 0; j < kQuantities; ++j) {
     out.insert(out.end(), {x_[j](0), x_[j](1), P_[j](0, 0), P_[j](0, 1), P_[j](1, 0), P_[j](1, 1)});
   }
-  for (int c = 0; c < kCandidates; ++c) {
+  for (int c = 0; c < kFirstCandidates; ++c) {
     out.push_back(j_[c]);
     put_model(out, candidates_[c]);
   }
@@ -40,20 +44,26 @@ std::vector<double> Predictor::export_state() const {
     for (Eigen::Index k = 0; k < prev_y_.size(); ++k)
       out.push_back(prev_valid_.empty() ? 1.0 : prev_valid_[static_cast<std::size_t>(k)]);
   }
+  for (int c = kFirstCandidates; c < kCandidates; ++c) {
+    out.push_back(j_[c]);
+    put_model(out, candidates_[c]);
+  }
+  put_model(out, previous_);
   return out;
 }
 
 void Predictor::import_state(const std::vector<double>& s) {
   const auto nth = static_cast<std::size_t>(nominal_.parameter_count());
-  const std::size_t fixed = kHead + 2 * nth + 6 * kQuantities + kCandidates * (1 + nth) + 1;
+  const std::size_t fixed = kHead + 2 * nth + 6 * kQuantities + kFirstCandidates * (1 + nth) + 1;
   const double n_prev = s.size() >= fixed ? s[fixed - 1] : 0.0;
   if (!(n_prev >= 0 && n_prev < 1e8) || static_cast<double>(static_cast<long>(n_prev)) != n_prev) {
     throw std::invalid_argument("predictor state: " + std::to_string(n_prev) +
                                 " is not a sample count");
   }
   const auto N = static_cast<std::size_t>(n_prev);
-  const std::size_t need = fixed + (N > 0 ? 3 * N + 2 : 0);
-  if (s.size() != need) {
+  const std::size_t before_tail = fixed + (N > 0 ? 3 * N + 2 : 0);
+  const std::size_t need = before_tail + (kCandidates - kFirstCandidates) * (1 + nth) + nth;
+  if (s.size() != need && s.size() != before_tail) {
     throw std::invalid_argument("predictor state has " + std::to_string(s.size()) +
                                 " values, expected " + std::to_string(need));
   }
@@ -76,7 +86,7 @@ void Predictor::import_state(const std::vector<double>& s) {
     P_[j] << in[2], in[3], in[4], in[5];
     in += 6;
   }
-  for (int c = 0; c < kCandidates; ++c) {
+  for (int c = 0; c < kFirstCandidates; ++c) {
     j_[c] = *in++;
     candidates_[c] = get_model(nominal_, in);
   }
@@ -87,7 +97,21 @@ void Predictor::import_state(const std::vector<double>& s) {
   prev_valid_.clear();
   if (N > 0) {
     for (std::size_t k = 0; k <= N; ++k) prev_valid_.push_back(in[2 * N + 1 + k] != 0.0 ? 1 : 0);
+    in += 3 * N + 2;
   }
+  if (s.size() == before_tail) {
+    for (int c = kFirstCandidates; c < kCandidates; ++c) {
+      j_[c] = j_[0];
+      candidates_[c] = candidates_[0];
+    }
+    previous_ = current_;
+    return;
+  }
+  for (int c = kFirstCandidates; c < kCandidates; ++c) {
+    j_[c] = *in++;
+    candidates_[c] = get_model(nominal_, in);
+  }
+  previous_ = get_model(nominal_, in);
 }
 
 }  // namespace akfilc

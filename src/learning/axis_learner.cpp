@@ -24,12 +24,13 @@ AxisLearner::AxisLearner(const ArxModel& nominal, double x0, const Eigen::Vector
 LearnOutcome AxisLearner::learn(const Eigen::VectorXd& e_i,
                                 const std::optional<TrialEstimate>& estimate,
                                 const TrialSignals* signals) {
-  if (!cfg_.adaptive) return apply(e_i, nominal_, nominal_, "nominal");
+  if (!cfg_.adaptive) return apply(e_i, nominal_, Forecast{nominal_, nominal_, 0.0}, "nominal");
   // G^_i is what the filter ended the trial with (the prior itself if it never updated).
   ArxModel current = estimate ? estimate->model : prior_;
   const int guarded = predictor_.guarded();
   if (estimate) predictor_.observe(*estimate, signals);
-  const ArxModel next = predictor_.predict();
+  const Forecast forecast = predictor_.forecast();
+  const ArxModel& next = forecast.model;
   std::string event;
   if (predictor_.guarded() > guarded) event = "next model: " + predictor_.guard_reason();
   // The law's G^_i passes the same guard as the prediction (docs/algorithm.md, "The model guard").
@@ -39,7 +40,7 @@ LearnOutcome AxisLearner::learn(const Eigen::VectorXd& e_i,
     ++current_fallbacks_;
     event += (event.empty() ? "" : "; ") + std::string("current model: ") + why;
   }
-  LearnOutcome out = apply(e_i, current, next, predictor_.describe());
+  LearnOutcome out = apply(e_i, current, forecast, predictor_.describe());
   if (cfg_.predictor == PredictorKind::automatic) out.scores = predictor_.scores();
   out.guarded = predictor_.guarded() + current_fallbacks_;
   out.guard_event = event;
@@ -49,11 +50,12 @@ LearnOutcome AxisLearner::learn(const Eigen::VectorXd& e_i,
 
 LearnOutcome AxisLearner::learn_with_models(const Eigen::VectorXd& e_i, const ArxModel& current,
                                             const ArxModel& next) {
-  return apply(e_i, current, next, "oracle");
+  return apply(e_i, current, Forecast{next, next, 0.0}, "oracle");
 }
 
 LearnOutcome AxisLearner::apply(const Eigen::VectorXd& e_i, const ArxModel& current,
-                                const ArxModel& next, const std::string& predictor) {
+                                const Forecast& forecast, const std::string& predictor) {
+  const ArxModel& next = forecast.model;
   LearnOutcome out;
   out.scores.fill(std::numeric_limits<double>::quiet_NaN());
   out.error = error_stats(e_i);
@@ -68,7 +70,7 @@ LearnOutcome AxisLearner::apply(const Eigen::VectorXd& e_i, const ArxModel& curr
     return out;
   }
   const auto t0 = std::chrono::steady_clock::now();
-  u_ = law_.update(current, next, x0_, u_, e_i);
+  u_ = law_.update(current, forecast, x0_, u_, e_i);
   out.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   out.contraction = contraction_factor(next, cfg_.weights, static_cast<int>(e_i.size()),
                                        cfg_.contraction_iterations);

@@ -2,7 +2,8 @@ add_executable(akfilc_daemon_tests daemon_test.cpp daemon_commands_test.cpp
                                    daemon_recovery_test.cpp daemon_bad_input_test.cpp
                                    daemon_lockstep_test.cpp trial_handoff_test.cpp
                                    daemon_commissioning_test.cpp daemon_csp_test.cpp
-                                   daemon_axes_test.cpp realtime_cpu_test.cpp)
+                                   daemon_axes_test.cpp daemon_order_test.cpp
+                                   realtime_cpu_test.cpp)
 target_link_libraries(akfilc_daemon_tests PRIVATE akfilc_daemon akfilc_experiment akfilc_test_support
                       GTest::gtest_main akfilc_warnings)
 # The hand-off is the daemon's own type (src/daemon), tested from its header.

@@ -122,6 +122,29 @@ TEST(Predictor, ExportImportContinuesExactly) {
   EXPECT_THROW(b.import_state(bad), std::invalid_argument);
 }
 
+TEST(Predictor, AStateWrittenBeforeTheResponseTrendStillLoads) {
+  // The response trend's part is the state's tail: without it, it starts from hold's score.
+  const ArxModel nom = model(0.9324, 0.000691, 0);
+  Predictor a(PredictorKind::automatic, nom);
+  const int N = 20;
+  Eigen::VectorXd u = Eigen::VectorXd::Constant(N, 1.0);
+  Eigen::VectorXd y = Eigen::VectorXd::LinSpaced(N + 1, 0.0, 1e-3);
+  for (int i = 0; i < 6; ++i) {
+    const TrialSignals s{u, y, 0.0, nullptr};
+    a.observe(estimate(model(0.93, 0.0007 * (1 - 0.01 * i), 1e-5 * i), 1e-4, 1e-7, 1e-8), &s);
+  }
+  auto old = a.export_state();
+  const std::size_t tail = 2 * 3 + 1;  // score and model of the response trend, previous model
+  old.resize(old.size() - tail);
+  Predictor b(PredictorKind::automatic, nom);
+  b.import_state(old);
+  EXPECT_EQ(b.scores()[4], b.scores()[0]);
+  EXPECT_EQ(b.current().b, a.current().b);
+  EXPECT_EQ(b.forecast().model.b, a.forecast().model.b);
+  old.pop_back();
+  EXPECT_THROW(b.import_state(old), std::invalid_argument);
+}
+
 TEST(ModelGuard, RefusesUnstableCancellingAndGainlessModels) {
   ArxModel nom;
   nom.na = nom.nb = 2;

@@ -181,3 +181,31 @@ TEST(IlcLaw, WithOneModelItIsNormOptimalIlc) {
   const Eigen::VectorXd expected = u + M.llt().solve(1000 * G.transpose() * e);
   EXPECT_LT(relative(next, expected), 1e-9);
 }
+
+TEST(IlcLaw, TheResponseTrendPlansWithTheLatestModelForTheExtrapolatedResponse) {
+  // A plant whose gain and offset change by the same step every trial: G_{i+1} u = 2 G_i u -
+  // G_{i-1} u exactly (first order, fixed pole), so the forecast is the next plant's response,
+  // and du = (R + G_i^T Q G_i)^-1 G_i^T Q (e_i - (G_i - G_{i-1}) u_i).
+  ArxModel prev, cur, next;
+  for (ArxModel* m : {&prev, &cur, &next}) m->a[0] = 0.9608;
+  prev.b[0] = 0.00100;
+  cur.b[0] = 0.00099;
+  next.b[0] = 0.00098;
+  prev.set_offset(0.0);
+  cur.set_offset(50e-6);
+  next.set_offset(100e-6);
+  const int n = 120;
+  const double x0 = 0.01;
+  Eigen::VectorXd u(n);
+  for (int k = 0; k < n; ++k) u(k) = 2.0 + std::sin(0.1 * k);
+  const Eigen::VectorXd e = Eigen::VectorXd::LinSpaced(n, 0.0, 1e-4);
+  const Forecast f{cur, prev, 1.0};
+  EXPECT_LT(relative(forecast_response(f, x0, u), simulate(next, x0, u)), 1e-9);
+  IlcLaw law({1000, 1e-3}, SolverKind::riccati);
+  const Eigen::VectorXd planned = law.update(cur, f, x0, u, e);
+  const Eigen::VectorXd e_tilde = e - (simulate(cur, x0, u) - simulate(prev, x0, u));
+  EXPECT_LT(relative(law.corrected_error(), e_tilde), 1e-9);
+  const Eigen::MatrixXd G = lifted_matrix(cur, n);
+  const Eigen::MatrixXd M = 1e-3 * Eigen::MatrixXd::Identity(n, n) + 1000 * G.transpose() * G;
+  EXPECT_LT(relative(planned, u + M.llt().solve(1000 * G.transpose() * e_tilde)), 1e-9);
+}

@@ -19,7 +19,8 @@ struct AxisReport {
   double solve_ms = 0.0;
   std::uint32_t bad_samples = 0;  ///< missing or rejected
   std::uint32_t saturations = 0;
-  /// auto's output scores per candidate (hold, offset, gain + offset, all), RMS [m]; NaN: none
+  /// auto's output scores per candidate (hold, offset, gain + offset, all, response), RMS [m];
+  /// NaN: none
   std::vector<double> predictor_scores;
   int model_fallbacks = 0;  ///< model-guard fallbacks so far
   std::string model_guard;  ///< why this trial's model was replaced (empty: it was not)

@@ -12,7 +12,12 @@
 //   hold   p_{i+1|i} = p_i (the paper's method).
 //   trend  one constant-velocity Kalman filter per quantity, state [p, p_dot] per trial,
 //          measurement p_i with the filter's end-of-trial variance, white-acceleration noise.
-//   auto   four candidates: hold, trend of the offset only, of gain and offset, of all three.
+//   response  (auto's fifth candidate) the latest estimate to plan with, and its response
+//          extrapolated one trial on from the last two estimates in the output domain
+//          (forecast.hpp): on higher-order axes, whose coefficients and so [rho, beta, o] are
+//          poorly identified one by one, the response to the trial's input is identified well.
+//   auto   five candidates: hold, trend of the offset only, of gain and offset, of all three,
+//          and the response trend.
 //          Each is scored by how well its predicted model explained the trial that followed:
 //          the recorded input replayed through the candidate's model, as the law uses it
 //          (incrementally, from the trial before), against the recorded output
@@ -33,6 +38,7 @@
 
 #include <akfilc/estimation/model_guard.hpp>
 #include <akfilc/lifted/arx_model.hpp>
+#include <akfilc/lifted/forecast.hpp>
 
 namespace akfilc {
 
@@ -75,7 +81,7 @@ struct TrialSignals {
 
 class Predictor {
  public:
-  static constexpr int kCandidates = 4;  ///< hold, offset, gain + offset, all
+  static constexpr int kCandidates = 5;  ///< hold, offset, gain + offset, all, response
   static constexpr int kQuantities = 3;  ///< rho, beta, o
 
   Predictor(PredictorKind kind, const ArxModel& nominal, const PredictorConfig& config = {});
@@ -85,14 +91,16 @@ class Predictor {
   void observe(const TrialEstimate& estimate, const TrialSignals* signals = nullptr);
   /// theta^_{i+1|i}, guarded. Before any observation: the nominal model.
   ArxModel predict() const { return prediction_; }
+  /// The prediction as the law uses it: the model, and for the response trend its extrapolation.
+  Forecast forecast() const { return forecast_of(choice_); }
   /// The latest estimate (hold's prediction), or the nominal model before any.
   const ArxModel& current() const { return current_; }
 
   PredictorKind kind() const { return kind_; }
-  /// The candidate in use: 0 hold, 1 offset, 2 gain and offset, 3 all.
+  /// The candidate in use: 0 hold, 1 offset, 2 gain and offset, 3 all, 4 response.
   int choice() const { return choice_; }
   /// Short label: "hold", "trend", or for auto "auto(hold)", "auto(trend:o)",
-  /// "auto(trend:gain,o)", "auto(trend:pole,gain,o)".
+  /// "auto(trend:gain,o)", "auto(trend:pole,gain,o)", "auto(trend:response)".
   std::string describe() const;
   /// auto's scores per candidate: RMS one-trial-ahead output prediction error [m] (NaN before
   /// the first scored trial).
@@ -114,6 +122,7 @@ class Predictor {
   Eigen::Vector3d quantities(const ArxModel& m) const;
   Eigen::Vector3d variances(const TrialEstimate& e) const;
   ArxModel candidate_model(int candidate) const;
+  Forecast forecast_of(int candidate) const;
   void score(const TrialSignals& s);
   void remember(const TrialSignals* s);
   void update_trend(const Eigen::Vector3d& z, const Eigen::Vector3d& var);
@@ -125,6 +134,7 @@ class Predictor {
   PredictorConfig cfg_;
   Eigen::Vector3d scale_;
   ArxModel current_;
+  ArxModel previous_;  ///< the estimate before current_ (the response trend's base)
   ArxModel prediction_;
   // trend: per quantity, state [p, rate] and its 2 x 2 covariance
   std::array<Eigen::Vector2d, kQuantities> x_{};

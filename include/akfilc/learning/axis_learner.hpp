@@ -88,7 +88,7 @@ class AxisLearner {
   const CorrectionPlanner& planner() const { return planner_; }
 
  private:
-  LearnOutcome apply(const Eigen::VectorXd& e_i, const ArxModel& current, const ArxModel& next,
+  LearnOutcome apply(const Eigen::VectorXd& e_i, const ArxModel& current, const Forecast& forecast,
                      const std::string& predictor);
 
   ArxModel nominal_;

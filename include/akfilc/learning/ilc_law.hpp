@@ -17,8 +17,10 @@
 //        = e_i + (G^_i u_i + d^_i) - (G^_{i+1} u_i + d^_{i+1})      (two O(N) simulations)
 //
 // `current` is the model of the trial just run (G^_i, d^_i), `next` the predicted model of the
-// next trial. With current == next it is norm-optimal ILC with that model. The paper's auxiliary
-// term K2 (X^_i - X_i) is left out: the spec sets K2 = 0 (a scalar K2 has no consistent units).
+// next trial; with a Forecast (forecast.hpp) G^_{i+1} u_i + d^_{i+1} is its predicted response
+// and the solve uses its model. With current == next it is norm-optimal ILC with that model. The
+// paper's auxiliary term K2 (X^_i - X_i) is left out: the spec sets K2 = 0 (a scalar K2 has no
+// consistent units).
 
 #include <memory>
 
@@ -26,6 +28,7 @@
 
 #include <akfilc/learning/solver.hpp>
 #include <akfilc/lifted/arx_model.hpp>
+#include <akfilc/lifted/forecast.hpp>
 
 namespace akfilc {
 
@@ -35,6 +38,8 @@ class IlcLaw {
 
   /// u_{i+1} from u_i and e_i = r - y_i (size N each); x0 is the homed position.
   const Eigen::VectorXd& update(const ArxModel& current, const ArxModel& next, double x0,
+                                const Eigen::VectorXd& u_i, const Eigen::VectorXd& e_i);
+  const Eigen::VectorXd& update(const ArxModel& current, const Forecast& next, double x0,
                                 const Eigen::VectorXd& u_i, const Eigen::VectorXd& e_i);
 
   /// e~ of the latest update (for diagnostics and tests).
