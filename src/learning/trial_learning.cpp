@@ -41,6 +41,9 @@ TrialLearning learn_trial(AxisLearner& learner, const TrialRecord& record,
   Eigen::VectorXd e = record.reference.tail(N) - source.tail(N);
   // Learn only from valid samples, without a notch where one is missing.
   if (record.valid != nullptr) bridge_invalid_samples(e, record.valid + 1);
+  // What the correction did, on the trial's model: e without it is e + G^_i (applied - u_ff).
+  CorrectionReport effect = record.correction ? *record.correction : CorrectionReport{};
+  const Eigen::VectorXd u_ff = learner.input();
   // The law learns from what the plant received, whatever clamped it.
   learner.set_input(record.applied);
   if (given) {
@@ -55,9 +58,13 @@ TrialLearning learn_trial(AxisLearner& learner, const TrialRecord& record,
   }
   out.learned = true;
   if (!out.outcome.diverged) {
-    const CorrectionReport none;
-    out.plan = learner.plan_correction(out.error, record.correction ? *record.correction : none,
-                                       out.outcome.next);
+    if (effect.active > 0 && u_ff.size() == N && e.norm() > 0.0) {
+      const ArxModel& m = out.outcome.current;
+      const Eigen::VectorXd without =
+          e + simulate(m, learner.x0(), record.applied) - simulate(m, learner.x0(), u_ff);
+      effect.uncorrected_norm = without.norm() * out.error.norm / e.norm();
+    }
+    out.plan = learner.plan_correction(out.error, effect, out.outcome.next);
   }
   return out;
 }

@@ -126,7 +126,9 @@ void CorrectionPlanner::guard(const ErrorStats& error, const CorrectionReport& r
     std::sort(sorted.begin(), sorted.end());
     const double median =
         sorted.empty() ? std::numeric_limits<double>::infinity() : sorted[sorted.size() / 2];
-    const bool grew = error.norm > cfg_.error_growth * median;
+    // Growth the correction reduced (on the trial's model) is the plant's, not the correction's.
+    const bool helped = report.uncorrected_norm > error.norm;
+    const bool grew = error.norm > cfg_.error_growth * median && !helped;
     if (report.cut) {
       // The loop fought the plant at this gain: never again above half of it.
       ++counters_.cuts;

@@ -40,6 +40,11 @@ ArxModel second_order_x() {  // config/scenarios/second-order.yaml, axis X
       TransferFunction({1.6e-4, 1.164e-4}, {1.0, -1.5324, 0.55944}), 0.0, 2, 2);
 }
 
+ArxModel paper_x() {
+  return ArxModel::from_transfer_function(TransferFunction::first_order(0.000691, 0.9324), 0.0, 1,
+                                          1);
+}
+
 }  // namespace
 
 TEST(WithinTrialCorrection, IsTheOneStepInverseOfTheEstimate) {
@@ -167,6 +172,29 @@ TEST(CorrectionPlanner, PlansTheFilterWhereTheMapNeedsItAndBacksOffWhenTheErrorG
   for (int i = 0; i < 5; ++i) planner.plan_next(e, cut, second_order_x(), u);
   EXPECT_TRUE(planner.counters().disabled);
   EXPECT_DOUBLE_EQ(planner.plan().gain, 0.0);
+}
+
+TEST(CorrectionPlanner, GrowthTheCorrectionReducedIsThePlantsAndKeepsTheGain) {
+  // A plant that jumped between trials: the error grew 3x, but on the trial's model it would
+  // have been 4x without the correction. The gain stays; growth it did not reduce halves it.
+  WithinTrialConfig wt;
+  wt.mode = WithinTrialMode::inverse;
+  CorrectionPlanner planner(wt, Weights{}, 0.01);
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(200);
+  const ErrorStats e{1e-3, 1e-3, 2e-3, 1e-2};
+  const ErrorStats worse{3e-3, 3e-3, 6e-3, 3e-2};
+  planner.plan_next(e, {}, paper_x(), u);
+  planner.plan_next(e, {}, paper_x(), u);
+  CorrectionReport helped;
+  helped.active = 190;
+  helped.uncorrected_norm = 4e-2;
+  EXPECT_DOUBLE_EQ(planner.plan_next(worse, helped, paper_x(), u).gain, 0.6);
+  EXPECT_EQ(planner.counters().backoffs, 0);
+  CorrectionReport hurt = helped;
+  hurt.uncorrected_norm = 2e-2;
+  planner.plan_next(e, {}, paper_x(), u);
+  EXPECT_DOUBLE_EQ(planner.plan_next(worse, hurt, paper_x(), u).gain, 0.3);
+  EXPECT_EQ(planner.counters().backoffs, 1);
 }
 
 TEST(CorrectionPlanner, StateRoundTrips) {

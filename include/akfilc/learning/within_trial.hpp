@@ -11,7 +11,9 @@
 //                          residual leaves its expected variance, the correction sits at its
 //                          clip (a loop that oscillates), or the error outgrows the last trial's
 //   CorrectionPlanner      the learner side: halves the gain (below min_gain: off for good) when a
-//                          corrected trial's error grew or was cut (a cut also caps the gain at
+//                          corrected trial's error grew (and, on the trial's model, the
+//                          correction did not make it smaller: a plant that jumped is no
+//                          reason) or was cut (a cut also caps the gain at
 //                          half of what was cut; so does error creeping up trial after trial,
 //                          which after a cut turns it off), lets it recover otherwise, checks the
 //                          trial-domain map (spec section 9) |Q(w)| rho/(rho + q|G(w)|^2) |F(w)| <
@@ -71,6 +73,9 @@ struct CorrectionReport {
   double max_share = 0.0;      ///< max |du| / max |u_ff|
   double peak_residual = 0.0;  ///< the largest smoothed nu^2 / S
   double peak_clipping = 0.0;  ///< the largest smoothed fraction of samples at the clip
+  /// Filled by the learner: ||e|| the trial would have had without the correction, on the
+  /// trial's estimated model (e + G^_i du); NaN: not known, the guard counts every growth.
+  double uncorrected_norm = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// The loop side (one per axis). begin_trial at the trial's start, input(k) each sample after
