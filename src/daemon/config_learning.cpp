@@ -25,8 +25,17 @@ void hash_block(Canonical& s, const std::string& prefix, const T& c) {
 
 }  // namespace
 
+// Without the correction its settings never reach the learning: such a block hashes as one fixed
+// block, the defaults of the version that first hashed it (filter_cutoff was 5 Hz then), so
+// state files of axes without the correction survive a change of those defaults.
 void hash_within_trial(Canonical& s, const std::string& prefix, const WithinTrialConfig& w) {
   s.text(prefix + "mode", to_string(w.mode));
+  if (w.mode == WithinTrialMode::off) {
+    WithinTrialConfig hashed;
+    hashed.filter_cutoff = 5.0;
+    hash_block(s, prefix, hashed);
+    return;
+  }
   hash_block(s, prefix, w);
 }
 

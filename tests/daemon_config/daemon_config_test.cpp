@@ -721,9 +721,19 @@ TEST(LearningHash, IsStableAndChangesWithWhatTheLearnedStateDependsOn) {
                                    "{name: X, node: 1, max_step: 0.05, model: {numerator: "
                                    "[0.0007], denominator: [1, -0.9324]}}")));
   // The within-trial correction shapes the applied input the law learns from (spec section 9).
-  EXPECT_NE(base, hash_of(replaced(kBase, "q: 1000", "q: 1000, within_trial: {mode: inverse}")));
-  EXPECT_NE(base, hash_of(replaced(kBase, "q: 1000", "q: 1000, within_trial: {gain: 0.5}")));
-  EXPECT_NE(base, hash_of(replaced(kBase, "{name: X, node: 1,",
+  const std::uint64_t inverse =
+      hash_of(replaced(kBase, "q: 1000", "q: 1000, within_trial: {mode: inverse}"));
+  EXPECT_NE(base, inverse);
+  EXPECT_NE(inverse, hash_of(replaced(kBase, "q: 1000",
+                                      "q: 1000, within_trial: {mode: inverse, gain: 0.5}")));
+  EXPECT_NE(inverse, hash_of(replaced(kBase, "q: 1000",
+                                      "q: 1000, within_trial: {mode: inverse, filter_cutoff: 5}")));
+  EXPECT_NE(inverse, hash_of(replaced(
+                         replaced(kBase, "q: 1000", "q: 1000, within_trial: {mode: inverse}"),
+                         "{name: X, node: 1,", "{name: X, node: 1, within_trial: {clip: 0.1},")));
+  // Off, its settings never reach the learning: they may change without a reset.
+  EXPECT_EQ(base, hash_of(replaced(kBase, "q: 1000", "q: 1000, within_trial: {gain: 0.5}")));
+  EXPECT_EQ(base, hash_of(replaced(kBase, "{name: X, node: 1,",
                                    "{name: X, node: 1, within_trial: {clip: 0.1},")));
 }
 

@@ -132,6 +132,7 @@ TEST(WithinTrialCorrection, InputAllocatesNothing) {
 TEST(CorrectionPlanner, TheMapCheckPassesFirstOrderAxesAndFiltersSecondOrderOnes) {
   WithinTrialConfig wt;
   wt.mode = WithinTrialMode::inverse;
+  wt.filter_cutoff = 5.0;  // the robustness filter is off unless configured
   const CorrectionPlanner planner(wt, Weights{}, 0.01);
   const ArxModel x1 =
       ArxModel::from_transfer_function(TransferFunction::first_order(0.000691, 0.9324), 0.0, 1, 1);
@@ -148,6 +149,7 @@ TEST(CorrectionPlanner, TheMapCheckPassesFirstOrderAxesAndFiltersSecondOrderOnes
 TEST(CorrectionPlanner, PlansTheFilterWhereTheMapNeedsItAndBacksOffWhenTheErrorGrows) {
   WithinTrialConfig wt;
   wt.mode = WithinTrialMode::inverse;
+  wt.filter_cutoff = 5.0;
   wt.gain = 0.3;  // the map exceeds 1 on second-order X
   CorrectionPlanner planner(wt, Weights{}, 0.01);
   EXPECT_DOUBLE_EQ(planner.plan().gain, 0.0);  // trial 0: off
@@ -195,6 +197,22 @@ TEST(CorrectionPlanner, GrowthTheCorrectionReducedIsThePlantsAndKeepsTheGain) {
   planner.plan_next(e, {}, paper_x(), u);
   EXPECT_DOUBLE_EQ(planner.plan_next(worse, hurt, paper_x(), u).gain, 0.3);
   EXPECT_EQ(planner.counters().backoffs, 1);
+}
+
+TEST(CorrectionPlanner, WithoutTheFilterAMapAboveTheLimitAtEveryGainTurnsTheCorrectionOff) {
+  // The default: on second-order X at g = 0.3 the map exceeds 1 and halving the gain does not
+  // bring it below the limit before min_gain, so the trial runs uncorrected and u is untouched.
+  WithinTrialConfig wt;
+  wt.mode = WithinTrialMode::inverse;
+  wt.gain = 0.3;
+  CorrectionPlanner planner(wt, Weights{}, 0.01);
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(200);
+  u(100) = 1.0;
+  const CorrectionPlan& p = planner.plan_next({1e-3, 1e-3, 2e-3, 1e-2}, {}, second_order_x(), u);
+  EXPECT_DOUBLE_EQ(p.gain, 0.0);
+  EXPECT_EQ(planner.counters().filtered, 0);
+  EXPECT_DOUBLE_EQ(u(100), 1.0);
+  EXPECT_FALSE(planner.counters().disabled);  // planned again on the next trial's model
 }
 
 TEST(CorrectionPlanner, StateRoundTrips) {

@@ -43,7 +43,7 @@ std::string to_string(WithinTrialMode m);
 struct WithinTrialConfig {
   double gain = 0.6;             ///< g in (0, 1]
   double clip = 0.2;             ///< |u - u_ff| <= clip * max|u_ff|
-  double filter_cutoff = 5.0;    ///< Hz of the robustness filter, used when the map check needs it
+  double filter_cutoff = 0.0;    ///< Hz of the robustness filter where the map check needs it (0: off)
   double map_limit = 0.98;       ///< the largest trial-domain map allowed at planning
   double residual_limit = 25.0;  ///< in-trial guard: smoothed nu^2 / S above this cuts
   double cut_error = 10.0;       ///< in-trial guard: |e(k)| above this x the last trial's max cuts
