@@ -15,7 +15,7 @@ add_dependencies(akfilc_daemon_process_tests akf-ilcd)
 gtest_discover_tests(akfilc_daemon_process_tests PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
 
 add_executable(akfilc_daemon_hil_tests daemon_hil_test.cpp daemon_recovery_hil_test.cpp
-               daemon_csp_hil_test.cpp daemon_wt_hil_test.cpp)
+               daemon_csp_hil_test.cpp daemon_wt_hil_test.cpp daemon_order_hil_test.cpp)
 target_link_libraries(akfilc_daemon_hil_tests PRIVATE akfilc_daemon akfilc_experiment GTest::gtest_main
                       akfilc_warnings)
 # The operators' tools over DDS take part too (nlohmann-json reads the monitor's --json).
