@@ -31,7 +31,7 @@ constexpr const char* kUsage =
     "                   [--sweep Q1,Q2,...] [--quiet]\n"
     "  --out DIR  where the CSV files go (required)\n"
     "  --methods  comma-separated: pid, norm-ilc, akf-hold, akf-trend, akf-auto, akf-auto-wt,\n"
-    "             oracle\n"
+    "             oracle, oracle-causal\n"
     "             (default: the first five; with --sweep: akf-auto)\n"
     "  --trials   number of trials (default: the scenario's, 50 in the shipped ones)\n"
     "  --seed     seed of the noise streams (default: the scenario's)\n"

@@ -19,9 +19,10 @@ Method parse_method(const std::string& name) {
   if (name == "akf-auto") return Method::akf_auto;
   if (name == "akf-auto-wt") return Method::akf_auto_wt;
   if (name == "oracle") return Method::oracle;
-  throw std::invalid_argument(
-      "unknown method '" + name +
-      "' (expected pid, norm-ilc, akf-hold, akf-trend, akf-auto, akf-auto-wt, oracle)");
+  if (name == "oracle-causal") return Method::oracle_causal;
+  throw std::invalid_argument("unknown method '" + name +
+                              "' (expected pid, norm-ilc, akf-hold, akf-trend, akf-auto, "
+                              "akf-auto-wt, oracle, oracle-causal)");
 }
 
 std::string to_string(Method m) {
@@ -40,6 +41,8 @@ std::string to_string(Method m) {
       return "akf-auto-wt";
     case Method::oracle:
       return "oracle";
+    case Method::oracle_causal:
+      return "oracle-causal";
   }
   return "?";
 }
@@ -60,8 +63,8 @@ double MethodRun::steady_mae(int axis, int from) const {
 
 namespace {
 
-ArxModel true_model(const AxisPlant& plant, int trial) {
-  const AxisTrialParameters p = plant.parameters(trial);
+ArxModel true_model(const AxisPlant& plant, int trial, int random_steps) {
+  const AxisTrialParameters p = plant.parameters(trial, random_steps);
   ArxModel m;
   m.na = m.nb = static_cast<int>(p.a.size());
   for (int j = 0; j < m.na; ++j) {
@@ -166,8 +169,10 @@ void learn(const Scenario& s, Method method, AxisRunner& ax, const Eigen::Vector
            const TrialBuffers& b, AxisTrialRecord& rec, MethodRun& run) {
   const TrialRecord record{r, b.y, b.yf, nullptr, b.u, b.filter_end, true, &ax.correction.report()};
   std::optional<GivenModels> given;
-  if (method == Method::oracle)
-    given = GivenModels{true_model(ax.plant, i), true_model(ax.plant, i + 1)};
+  if (method == Method::oracle || method == Method::oracle_causal) {
+    const int steps = method == Method::oracle ? i + 1 : i;  // causal: no step yet to come
+    given = GivenModels{true_model(ax.plant, i, i), true_model(ax.plant, i + 1, steps)};
+  }
   const TrialLearning step =
       learn_trial(*ax.learner, record, {s.error_source, s.min_update_fraction}, given);
   const LearnOutcome& out = step.outcome;
@@ -229,7 +234,7 @@ void check_scenario(const Scenario& s, Method method) {
   if (s.reference.axes() != static_cast<int>(s.axes.size()) || s.reference.samples() != s.samples) {
     throw std::invalid_argument("scenario: the reference does not match the axes or N");
   }
-  if (method == Method::oracle) {
+  if (method == Method::oracle || method == Method::oracle_causal) {
     for (const auto& a : s.axes) {
       if (a.plant.tf.order() > kMaxNa) throw std::invalid_argument("oracle: plant order too high");
     }

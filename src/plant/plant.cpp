@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -23,7 +24,7 @@ constexpr std::uint64_t kVariationStream = 0xFFFF'FFFF'0000'0001ULL;
 AxisPlant::AxisPlant(AxisPlantConfig config, std::uint64_t seed, int axis_index)
     : config_(std::move(config)), seed_(seed), axis_index_(axis_index) {}
 
-AxisTrialParameters AxisPlant::parameters(int trial) const {
+AxisTrialParameters AxisPlant::parameters(int trial, int random_steps) const {
   const PlantVariation& v = config_.variation;
   // Random walks: the sum of `trial` steps from the axis's variation stream. Recomputed from the
   // start each time so that trial i's plant does not depend on which trials ran before.
@@ -33,7 +34,7 @@ AxisTrialParameters AxisPlant::parameters(int trial) const {
   if (v.rw_a > 0.0 || v.rw_b > 0.0 || v.rw_offset > 0.0) {
     std::mt19937_64 rng(mix_seed(seed_, static_cast<std::uint64_t>(axis_index_), kVariationStream));
     std::normal_distribution<double> n01(0.0, 1.0);
-    for (int i = 1; i <= trial; ++i) {
+    for (int i = 1; i <= std::min(trial, random_steps); ++i) {
       rw_a += v.rw_a * n01(rng);
       rw_b += v.rw_b * n01(rng);
       rw_o += v.rw_offset * n01(rng);

@@ -135,3 +135,24 @@ TEST(Plant, SecondOrderPlantAndRandomWalk) {
     u1 = u;
   }
 }
+
+TEST(Plant, TheNextTrialAsKnownNowHasItsTrendButNotItsRandomStep) {
+  // oracle-causal's yardstick: trial 10's plant with the random walks as of trial 9.
+  AxisPlantConfig c;
+  c.variation.wear = 0.01;
+  c.variation.drift = 5e-5;
+  c.noise = {};
+  AxisPlant steady(c, 5, 0);
+  EXPECT_EQ(steady.parameters(10, 9).gain_factor, steady.parameters(10).gain_factor);
+  EXPECT_EQ(steady.parameters(10, 9).offset, steady.parameters(10).offset);
+  c.variation.rw_b = 0.01;
+  c.variation.rw_offset = 1e-5;
+  AxisPlant walking(c, 5, 0);
+  const auto known = walking.parameters(10, 9);
+  const auto now = walking.parameters(9);
+  const auto next = walking.parameters(10);
+  // Wear and drift from trial 9 to 10, the walk where trial 9 left it.
+  EXPECT_NEAR(known.gain_factor, now.gain_factor * 0.90 / 0.91, 1e-15);
+  EXPECT_NEAR(known.offset, now.offset + 5e-5, 1e-15);
+  EXPECT_NE(known.gain_factor, next.gain_factor);  // trial 10's own step is still to come
+}

@@ -9,6 +9,8 @@
 //   akf-auto   AKF-ILC, predictor auto (the product default)
 //   akf-auto-wt  akf-auto with the within-trial correction `inverse` (spec section 9)
 //   oracle     the same law handed the plant's true models of trials i and i+1 (a yardstick)
+//   oracle-causal  the same with trial i+1's model as known after trial i: its wear, wander and
+//              drift, but not its random-walk step (the yardstick of any predictor)
 
 #include <array>
 #include <functional>
@@ -24,7 +26,16 @@
 
 namespace akfilc {
 
-enum class Method { pid, norm_ilc, akf_hold, akf_trend, akf_auto, akf_auto_wt, oracle };
+enum class Method {
+  pid,
+  norm_ilc,
+  akf_hold,
+  akf_trend,
+  akf_auto,
+  akf_auto_wt,
+  oracle,
+  oracle_causal
+};
 Method parse_method(const std::string& name);  ///< throws std::invalid_argument
 std::string to_string(Method m);
 std::vector<Method> default_methods();  ///< the five of the paper's comparison

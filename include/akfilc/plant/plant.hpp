@@ -76,7 +76,10 @@ class AxisPlant {
   AxisPlant(AxisPlantConfig config, std::uint64_t seed, int axis_index);
 
   /// The true parameters of trial i (deterministic in seed, axis, i).
-  AxisTrialParameters parameters(int trial) const;
+  AxisTrialParameters parameters(int trial) const { return parameters(trial, trial); }
+  /// Trial i's parameters with only the random walks' first `random_steps` steps: (i + 1, i) is
+  /// trial i+1's plant as far as it can be known after trial i (no step yet to come).
+  AxisTrialParameters parameters(int trial, int random_steps) const;
   /// Homes the axis, sets trial i's plant and noise stream, returns y(0).
   PlantSample begin_trial(int trial);
   /// Applies u(k) for one sample and returns y(k+1).
