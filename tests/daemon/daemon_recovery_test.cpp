@@ -111,7 +111,7 @@ TEST(DaemonRecovery, EmcyFaultIsResetByCommandAndEveryPlannedTrialIsRunOnce) {
   const auto reports = h.wait(60.0);
   EXPECT_EQ(h.ctl().state(), Lifecycle::finished) << daemon::to_string(h.ctl().fault_reason());
   EXPECT_EQ(h.ctl().fault_reason(), FaultReason::none);
-  expect_every_trial_once(reports, 6, cfg, h.ctl());
+  ASSERT_NO_FATAL_FAILURE(expect_every_trial_once(reports, 6, cfg, h.ctl()));
   EXPECT_TRUE(has_event(h.events(), daemon::Event::Type::fault_cleared, FaultReason::emcy));
   // Learning went on across the fault: the last trial tracks far better than the first.
   for (std::size_t j = 0; j < 2; ++j) EXPECT_LT(reports[5].mae[j], reports[0].mae[j] / 3);
@@ -142,7 +142,7 @@ TEST(DaemonRecovery, BusOffRefusesTheResetUntilTheBusIsBack) {
   ASSERT_TRUE(wait_for([&] { return h.ctl().request_reset_fault().accepted; }, 2.0));
   const auto reports = h.wait(60.0);
   EXPECT_EQ(h.ctl().state(), Lifecycle::finished) << daemon::to_string(h.ctl().fault_reason());
-  expect_every_trial_once(reports, 4, cfg, h.ctl());
+  ASSERT_NO_FATAL_FAILURE(expect_every_trial_once(reports, 4, cfg, h.ctl()));
   EXPECT_TRUE(has_event(h.events(), daemon::Event::Type::fault_cleared, FaultReason::bus_off));
 }
 
@@ -164,7 +164,7 @@ TEST(DaemonRecovery, ErrorPassiveFaultsAndIsResetOnceTheBusIsErrorActiveAgain) {
   ASSERT_TRUE(wait_for([&] { return h.ctl().request_reset_fault().accepted; }, 2.0));
   const auto reports = h.wait(60.0);
   EXPECT_EQ(h.ctl().state(), Lifecycle::finished) << daemon::to_string(h.ctl().fault_reason());
-  expect_every_trial_once(reports, 3, cfg, h.ctl());
+  ASSERT_NO_FATAL_FAILURE(expect_every_trial_once(reports, 3, cfg, h.ctl()));
 }
 
 TEST(DaemonRecovery, DrivesThatDieFaultAndARestartedDriveProcessContinuesAfterAReset) {
@@ -194,7 +194,7 @@ TEST(DaemonRecovery, DrivesThatDieFaultAndARestartedDriveProcessContinuesAfterAR
   EXPECT_TRUE(r.accepted) << r.reason;
   const auto reports = h.wait(60.0);
   EXPECT_EQ(h.ctl().state(), Lifecycle::finished) << daemon::to_string(h.ctl().fault_reason());
-  expect_every_trial_once(reports, 5, cfg, h.ctl());
+  ASSERT_NO_FATAL_FAILURE(expect_every_trial_once(reports, 5, cfg, h.ctl()));
   EXPECT_TRUE(
       has_event(h.events(), daemon::Event::Type::fault_cleared, FaultReason::heartbeat_lost));
 }
@@ -229,7 +229,7 @@ TEST(DaemonRecovery, ResetWhileTheDrivesAreStillGoneFaultsAgainAtTheBringUp) {
   ASSERT_TRUE(h.ctl().request_reset_fault().accepted);
   const auto reports = h.wait(60.0);
   EXPECT_EQ(h.ctl().state(), Lifecycle::finished) << daemon::to_string(h.ctl().fault_reason());
-  expect_every_trial_once(reports, 3, cfg, h.ctl());
+  ASSERT_NO_FATAL_FAILURE(expect_every_trial_once(reports, 3, cfg, h.ctl()));
 }
 
 TEST(DaemonRecovery, APauseGivenInFaultHoldsTheAxesAtHomeAfterTheReset) {
@@ -251,7 +251,7 @@ TEST(DaemonRecovery, APauseGivenInFaultHoldsTheAxesAtHomeAfterTheReset) {
   ASSERT_TRUE(h.ctl().request_resume().accepted);
   const auto reports = h.wait(60.0);
   EXPECT_EQ(h.ctl().state(), Lifecycle::finished);
-  expect_every_trial_once(reports, 4, cfg, h.ctl());
+  ASSERT_NO_FATAL_FAILURE(expect_every_trial_once(reports, 4, cfg, h.ctl()));
 }
 
 TEST(DaemonRecovery, ResetIsRefusedOutsideFaultAndAfterADivergence) {
