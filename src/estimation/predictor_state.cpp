@@ -54,7 +54,8 @@ std::vector<double> Predictor::export_state() const {
 
 void Predictor::import_state(const std::vector<double>& s) {
   const auto nth = static_cast<std::size_t>(nominal_.parameter_count());
-  const std::size_t fixed = kHead + 2 * nth + 6 * kQuantities + kFirstCandidates * (1 + nth) + 1;
+  const std::size_t fixed = kHead + 2 * nth + 6U * static_cast<std::size_t>(kQuantities) +
+                            kFirstCandidates * (1 + nth) + 1;
   const double n_prev = s.size() >= fixed ? s[fixed - 1] : 0.0;
   if (!(n_prev >= 0 && n_prev < 1e8) || static_cast<double>(static_cast<long>(n_prev)) != n_prev) {
     throw std::invalid_argument("predictor state: " + std::to_string(n_prev) +
