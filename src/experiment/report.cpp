@@ -73,7 +73,8 @@ void write_trials_csv(const std::string& path, const Scenario& s,
                       const std::vector<MethodRun>& runs) {
   auto out = open_csv(path);
   out << "trial,method,axis,mae,mae_true,rms,max_abs,contraction,monotonic,predictor,"
-         "a_hat,b_hat,o_hat,a_true,b_true,o_true,score_hold,score_offset,score_gain,score_all,score_response,"
+         "a_hat,b_hat,o_hat,a_true,b_true,o_true,score_hold,score_offset,score_gain,score_all,"
+         "score_response,"
          "guarded,wt_gain,wt_active,wt_backoffs,wt_cuts,wt_filtered\n";
   for (const auto& run : runs) {
     for (const auto& trial : run.trials) {
