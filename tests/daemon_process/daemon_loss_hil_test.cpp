@@ -137,13 +137,16 @@ TEST(DaemonLossOverVcan, OnePercentLossKeepsThePeriodLearnsEveryTrialWithinTwice
 // left; no fault, exit 0.
 //
 // heartbeat_timeout: at 10 % two lost heartbeats in a row (1 % per heartbeat and node) would fault
-// the shipped 0.25 s about every 5 s; 1 s tolerates nine in a row.
+// the shipped 0.25 s about every 5 s; 1 s tolerates nine in a row. sdo_retries: the drives'
+// SDO answers are lost at 10 % too; with the default three attempts one of the bring-up's 60-80
+// transfers fails (a bring-up Fault) some 6-8 % of the time, with six about 1e-4.
 TEST(DaemonLossOverVcan, TenPercentLossTrialsAreNotLearnedAndTheLearnedStateStaysAsItWas) {
   ASSERT_TRUE(have_vcan()) << kInterface << " is missing: run this test through tools/vcan-vm";
   constexpr int kDomain = 152;
   const std::string dir = test::fresh_dir("hil_loss10");
   const std::string state = dir + "/state";
-  const test::Replacements hb{{"heartbeat_timeout: 0.25", "heartbeat_timeout: 1.0"}};
+  const test::Replacements hb{
+      {"heartbeat_timeout: 0.25", "sdo_retries: 5\n  heartbeat_timeout: 1.0"}};
   const std::string cfg_a = vcan_config(dir, state, 2, kDomain, hb);
   const DaemonRun a = run_daemon("loss-10pct-before", dir, cfg_a, kDomain, {}, 60.0);
   ASSERT_TRUE(a.status.exited && a.status.code == 0) << test::describe(a.status) << "\n" << a.log;
