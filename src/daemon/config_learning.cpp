@@ -25,9 +25,9 @@ void hash_block(Canonical& s, const std::string& prefix, const T& c) {
 
 }  // namespace
 
-// Without the correction its settings never reach the learning: such a block hashes as one fixed
-// block, the defaults of the version that first hashed it (filter_cutoff was 5 Hz then), so
-// state files of axes without the correction survive a change of those defaults.
+// Without the correction its settings never reach the learning, so such a block hashes as one
+// fixed block (the defaults with a 5 Hz filter, as such axes' state files were hashed): a change
+// of the defaults keeps their state.
 void hash_within_trial(Canonical& s, const std::string& prefix, const WithinTrialConfig& w) {
   s.text(prefix + "mode", to_string(w.mode));
   if (w.mode == WithinTrialMode::off) {

@@ -62,6 +62,8 @@ TrialLearning learn_trial(AxisLearner& learner, const TrialRecord& record,
       const ArxModel& m = out.outcome.current;
       const Eigen::VectorXd without =
           e + simulate(m, learner.x0(), record.applied) - simulate(m, learner.x0(), u_ff);
+      // In the guard's measure (r - y over the valid samples), which e (bridged, maybe the
+      // filtered output) only approximates.
       effect.uncorrected_norm = without.norm() * out.error.norm / e.norm();
     }
     out.plan = learner.plan_correction(out.error, effect, out.outcome.next);

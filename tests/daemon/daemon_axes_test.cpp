@@ -1,9 +1,8 @@
 // Six axes at 1 kHz in-process (config/scenarios/gantry-6axis.yaml: a dual-drive X, Y, Z and two
 // rotary axes): every node is brought up and driven, and every axis learns as akf-ilc-sim's run
 // of the same scenario does.
-#include <filesystem>
-#include <fstream>
 #include <map>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -24,27 +23,12 @@ const std::string kReference =
 const char* const kAxes[] = {"X1", "X2", "Y", "Z", "A", "B"};
 
 daemon::DaemonConfig six_axis_config(const std::string& dir, int trials) {
-  std::filesystem::create_directories(dir);
-  const std::string path = dir + "/six.yaml";
-  {
-    std::ofstream y(path);
-    y << "machine_id: gantry6\naxes:\n";
-    for (int j = 0; j < 6; ++j) y << "  - {name: " << kAxes[j] << ", node: " << j + 1 << "}\n";
-    y << "bus: {backend: simulated, scenario: " << kScenario << "}\n"
-      << "trial: {samples: 500, period: 0.001, reference: " << kReference << "}\n";
-  }
-  daemon::DaemonConfig c = daemon::load_daemon_config(path);
-  c.trial.trials = trials;
-  c.state_dir = dir + "/state";
-  c.realtime.priority = 20;  // as test::fast_config, for the same reason
-  c.realtime.lock_memory = false;
-  return c;
-}
-
-double mean_mae(const std::vector<daemon::TrialReport>& r, std::size_t axis, std::size_t from) {
-  double s = 0;
-  for (std::size_t i = from; i < r.size(); ++i) s += r[i].mae[axis];
-  return s / static_cast<double>(r.size() - from);
+  std::ostringstream y;
+  y << "machine_id: gantry6\naxes:\n";
+  for (int j = 0; j < 6; ++j) y << "  - {name: " << kAxes[j] << ", node: " << j + 1 << "}\n";
+  y << "bus: {backend: simulated, scenario: " << kScenario << "}\n"
+    << "trial: {samples: 500, period: 0.001, reference: " << kReference << "}\n";
+  return test::written_config(dir, "six.yaml", y.str(), trials);
 }
 
 }  // namespace
@@ -75,7 +59,7 @@ TEST(DaemonSixAxes, DrivesEveryNodeAndLearnsAsTheOfflineRun) {
   s.trials = kTrials;
   const MethodRun offline = run_method(s, Method::akf_auto);
   for (std::size_t j = 0; j < 6; ++j) {
-    const double daemon_mae = mean_mae(reports, j, 10);
+    const double daemon_mae = test::mean_mae(reports, j, 10);
     const double offline_mae = offline.steady_mae(static_cast<int>(j), 10);
     std::printf("axis %s: mean MAE of trials 10-19 %.3e, akf-ilc-sim %.3e (ratio %.3f)\n", kAxes[j],
                 daemon_mae, offline_mae, daemon_mae / offline_mae);

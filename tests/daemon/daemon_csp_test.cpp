@@ -2,8 +2,6 @@
 // scenario, whose plants are the drives' closed position loops: the bring-up writes the CiA 402
 // objects of the mode, every RPDO1 carries the learned set-point as target position counts, and
 // the learning converges as akf-ilc-sim's on the same scenario.
-#include <filesystem>
-#include <fstream>
 #include <map>
 
 #include <gtest/gtest.h>
@@ -23,26 +21,14 @@ const std::string kScenario = std::string(AKFILC_SOURCE_DIR) + "/config/scenario
 // `axis`: more keys of both axes; `bus`: more keys of the bus section.
 daemon::DaemonConfig csp_config(const std::string& dir, int trials, const std::string& axis = "",
                                 const std::string& bus = "") {
-  std::filesystem::create_directories(dir);
-  const std::string path = dir + "/csp.yaml";
   const std::string keys = "mode: csp, position_step: 1.0e-6, u_max: 0.5" + axis;
-  std::ofstream(path) << "machine_id: csp\naxes:\n"
-                      << "  - {name: X, node: 1, " << keys << "}\n"
-                      << "  - {name: Y, node: 2, " << keys << "}\n"
-                      << "bus: {backend: simulated, scenario: " << kScenario << bus << "}\n";
-  daemon::DaemonConfig c = daemon::load_daemon_config(path);
+  auto c = test::written_config(
+      dir, "csp.yaml",
+      "machine_id: csp\naxes:\n  - {name: X, node: 1, " + keys + "}\n  - {name: Y, node: 2, " +
+          keys + "}\nbus: {backend: simulated, scenario: " + kScenario + bus + "}\n",
+      trials);
   c.trial.period = 0.001;
-  c.trial.trials = trials;
-  c.state_dir = dir + "/state";
-  c.realtime.priority = 20;  // as test::fast_config, for the same reason
-  c.realtime.lock_memory = false;
   return c;
-}
-
-double mean_mae(const std::vector<daemon::TrialReport>& r, std::size_t axis, std::size_t from) {
-  double s = 0;
-  for (std::size_t i = from; i < r.size(); ++i) s += r[i].mae[axis];
-  return s / static_cast<double>(r.size() - from);
 }
 
 }  // namespace
@@ -80,7 +66,7 @@ TEST(DaemonCsp, CommissionsTheModeAndConvergesAsTheOfflineRun) {
   s.trials = 30;
   const MethodRun offline = run_method(s, Method::akf_auto);
   for (std::size_t j = 0; j < 2; ++j) {
-    const double daemon_mae = mean_mae(reports, j, 20);
+    const double daemon_mae = test::mean_mae(reports, j, 20);
     const double offline_mae = offline.steady_mae(static_cast<int>(j), 20);
     std::printf("axis %zu: mean MAE of trials 20-29 %.3e, akf-ilc-sim %.3e (ratio %.3f)\n", j,
                 daemon_mae, offline_mae, daemon_mae / offline_mae);
@@ -116,7 +102,7 @@ TEST(DaemonCsp, HomingByAMethodBeforeEveryTrialConvergesAsTheOfflineRun) {
   s.trials = 20;
   const MethodRun offline = run_method(s, Method::akf_auto);
   for (std::size_t j = 0; j < 2; ++j) {
-    const double daemon_mae = mean_mae(reports, j, 15);
+    const double daemon_mae = test::mean_mae(reports, j, 15);
     const double offline_mae = offline.steady_mae(static_cast<int>(j), 15);
     EXPECT_LT(daemon_mae, 1.2 * offline_mae) << "axis " << j;
     EXPECT_GT(daemon_mae, offline_mae / 1.2) << "axis " << j;

@@ -7,8 +7,10 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -42,6 +44,29 @@ inline std::string fresh_dir(const std::string& name) {
   const auto d = std::filesystem::path(::testing::TempDir()) / name;
   std::filesystem::remove_all(d);
   return d.string();
+}
+
+/// A configuration written as `yaml` into dir/name and loaded, run as test::fast_config runs
+/// (SCHED_FIFO 20, no mlockall), with `trials` trials and its state in dir/state.
+inline daemon::DaemonConfig written_config(const std::string& dir, const std::string& name,
+                                           const std::string& yaml, int trials) {
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/" + name;
+  std::ofstream(path) << yaml;
+  daemon::DaemonConfig c = daemon::load_daemon_config(path);
+  c.trial.trials = trials;
+  c.state_dir = dir + "/state";
+  c.realtime.priority = 20;
+  c.realtime.lock_memory = false;
+  return c;
+}
+
+/// Mean MAE of one axis over the reports from index `from` on.
+inline double mean_mae(const std::vector<daemon::TrialReport>& r, std::size_t axis,
+                       std::size_t from) {
+  double s = 0;
+  for (std::size_t i = from; i < r.size(); ++i) s += r[i].mae[axis];
+  return s / static_cast<double>(r.size() - from);
 }
 
 class Harness {

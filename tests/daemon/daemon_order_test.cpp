@@ -2,8 +2,6 @@
 // under the paper's wear, pole wander and drift): the daemon learns as akf-ilc-sim's run of the
 // same scenario does, and its auto reaches the response trend as the offline run's does.
 #include <algorithm>
-#include <filesystem>
-#include <fstream>
 
 #include <gtest/gtest.h>
 
@@ -18,28 +16,14 @@ namespace {
 const std::string kScenario =
     std::string(AKFILC_SOURCE_DIR) + "/config/scenarios/second-order.yaml";
 
+// No model: each axis takes the scenario's nominal model (na = nb = 2).
 daemon::DaemonConfig second_order_config(const std::string& dir, int trials) {
-  std::filesystem::create_directories(dir);
-  const std::string path = dir + "/second-order.yaml";
-  {
-    // No model: each axis takes the scenario's nominal model (na = nb = 2).
-    std::ofstream y(path);
-    y << "machine_id: second-order\naxes:\n  - {name: X, node: 1}\n  - {name: Y, node: 2}\n"
-      << "bus: {backend: simulated, scenario: " << kScenario << "}\n"
-      << "trial: {samples: 200, period: 0.001, reference: paper}\n";
-  }
-  daemon::DaemonConfig c = daemon::load_daemon_config(path);
-  c.trial.trials = trials;
-  c.state_dir = dir + "/state";
-  c.realtime.priority = 20;  // as test::fast_config, for the same reason
-  c.realtime.lock_memory = false;
-  return c;
-}
-
-double mean_mae(const std::vector<daemon::TrialReport>& r, std::size_t axis, std::size_t from) {
-  double s = 0;
-  for (std::size_t i = from; i < r.size(); ++i) s += r[i].mae[axis];
-  return s / static_cast<double>(r.size() - from);
+  return test::written_config(dir, "second-order.yaml",
+                              "machine_id: second-order\naxes:\n  - {name: X, node: 1}\n"
+                              "  - {name: Y, node: 2}\nbus: {backend: simulated, scenario: " +
+                                  kScenario +
+                                  "}\ntrial: {samples: 200, period: 0.001, reference: paper}\n",
+                              trials);
 }
 
 }  // namespace
@@ -57,14 +41,14 @@ TEST(DaemonSecondOrder, LearnsAsTheOfflineRunWithTheResponseTrend) {
   s.trials = kTrials;
   const MethodRun offline = run_method(s, Method::akf_auto);
   for (std::size_t j = 0; j < 2; ++j) {
-    const double daemon_mae = mean_mae(reports, j, 20);
+    const double daemon_mae = test::mean_mae(reports, j, 20);
     const double offline_mae = offline.steady_mae(static_cast<int>(j), 20);
     std::printf("axis %zu: mean MAE of trials 20-29 %.3e, akf-ilc-sim %.3e (ratio %.3f)\n", j,
                 daemon_mae, offline_mae, daemon_mae / offline_mae);
     EXPECT_LT(daemon_mae, 1.2 * offline_mae) << "axis " << j;
     EXPECT_GT(daemon_mae, offline_mae / 1.2) << "axis " << j;
   }
-  // Y is the axis whose parameter trend fails (3e-4 against the response trend's 5e-5 offline).
+  // Y is the axis whose poles the parameter trend cannot extrapolate.
   const auto uses_response = [](const std::string& p) { return p == "auto(trend:response)"; };
   const auto& last = reports.back().predictor;
   ASSERT_EQ(last.size(), 2U);

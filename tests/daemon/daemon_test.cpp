@@ -17,18 +17,6 @@ using namespace akfilc;
 using daemon::FaultReason;
 using daemon::Lifecycle;
 
-namespace {
-double mean_mae(const std::vector<daemon::TrialReport>& r, std::size_t axis, std::size_t from) {
-  double s = 0;
-  int n = 0;
-  for (std::size_t i = from; i < r.size(); ++i) {
-    s += r[i].mae[axis];
-    ++n;
-  }
-  return s / n;
-}
-}  // namespace
-
 TEST(Daemon, EndToEndMatchesTheOfflineExperiment) {
   auto cfg = test::fast_config(test::fresh_dir("d_e2e"), 30);
   test::Harness h(cfg, nullptr);
@@ -45,7 +33,7 @@ TEST(Daemon, EndToEndMatchesTheOfflineExperiment) {
   s.trials = 30;
   const MethodRun offline = run_method(s, Method::akf_auto);
   for (std::size_t j = 0; j < 2; ++j) {
-    const double daemon_mae = mean_mae(reports, j, 20);
+    const double daemon_mae = test::mean_mae(reports, j, 20);
     const double offline_mae = offline.steady_mae(static_cast<int>(j), 20);
     EXPECT_LT(daemon_mae, 1.5 * offline_mae) << "axis " << j;
     EXPECT_GT(daemon_mae, offline_mae / 1.5) << "axis " << j;
@@ -77,7 +65,7 @@ TEST(Daemon, WithinTrialCorrectionConvergesAsTheOfflineExperiment) {
   const MethodRun offline = run_method(s, Method::akf_auto_wt);
   const MethodRun plain = run_method(s, Method::akf_auto);
   for (std::size_t j = 0; j < 2; ++j) {
-    const double daemon_mae = mean_mae(reports, j, 20);
+    const double daemon_mae = test::mean_mae(reports, j, 20);
     const double offline_mae = offline.steady_mae(static_cast<int>(j), 20);
     EXPECT_LT(daemon_mae, 1.2 * offline_mae) << "axis " << j;
     EXPECT_GT(daemon_mae, offline_mae / 1.2) << "axis " << j;
@@ -385,8 +373,8 @@ TEST(DaemonSafety, OnePercentFrameLossLearnsOnWithinTwiceTheLosslessError) {
   EXPECT_EQ(clean.missing + clean.late + clean.rejected + clean.timeouts, 0U);
   for (const auto& r : lossy.reports) EXPECT_TRUE(r.learned) << "trial " << r.trial;
   for (std::size_t j = 0; j < 2; ++j) {
-    const double with_loss = mean_mae(lossy.reports, j, 20);
-    const double without = mean_mae(clean.reports, j, 20);
+    const double with_loss = test::mean_mae(lossy.reports, j, 20);
+    const double without = test::mean_mae(clean.reports, j, 20);
     std::printf("axis %zu: mean MAE of trials 20-29 with 1 %% loss %.3e, lossless %.3e (%.2fx)\n",
                 j, with_loss, without, with_loss / without);
     EXPECT_LT(with_loss, 2.0 * without) << "axis " << j;

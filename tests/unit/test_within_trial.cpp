@@ -270,8 +270,7 @@ TEST(WithinTrialGuard, BacksOffOnAPlantBuiltToDivergeAndTheUnguardedCorrectionDi
   const MethodRun guarded = run_method(s, Method::akf_auto_wt);
   ASSERT_FALSE(plain.diverged);
   EXPECT_FALSE(guarded.diverged) << guarded.diverged_reason;
-  // Guarded, the correction costs at most a quarter of the uncorrected error (measured 1.17x on
-  // X at 40 trials; docs/experiment.md has the seed sweep).
+  // Guarded, the correction costs at most a quarter of the uncorrected error.
   for (int axis = 0; axis < 2; ++axis) {
     EXPECT_LT(guarded.steady_mae(axis, 25), 1.25 * plain.steady_mae(axis, 25)) << "axis " << axis;
     EXPECT_GT(guarded.trials.back()[static_cast<std::size_t>(axis)].wt_backoffs, 0);
