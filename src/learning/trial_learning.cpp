@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -29,6 +30,19 @@ ErrorStats trial_error(const Eigen::VectorXd& reference, const Eigen::VectorXd& 
       Eigen::Map<const Eigen::VectorXd>(kept.data(), static_cast<Eigen::Index>(kept.size())));
 }
 
+namespace {
+
+/// r - y over the samples the correction can act on, y(s+1)..y(N): before them the error is the
+/// homed start against the sensor's drift, which no input changes and the guard must not judge.
+ErrorStats corrected_window_error(const TrialRecord& record, int start_sample) {
+  const Eigen::Index N = record.measured.size() - 1;
+  const Eigen::Index s = std::clamp<Eigen::Index>(start_sample, 0, N - 1);
+  return trial_error(record.reference.tail(N + 1 - s), record.measured.tail(N + 1 - s),
+                     record.valid == nullptr ? nullptr : record.valid + s);
+}
+
+}  // namespace
+
 TrialLearning learn_trial(AxisLearner& learner, const TrialRecord& record,
                           const TrialStepConfig& config, const std::optional<GivenModels>& given) {
   TrialLearning out;
@@ -58,15 +72,18 @@ TrialLearning learn_trial(AxisLearner& learner, const TrialRecord& record,
   }
   out.learned = true;
   if (!out.outcome.diverged) {
-    if (effect.active > 0 && u_ff.size() == N && e.norm() > 0.0) {
+    const int s = std::clamp(learner.planner().start_sample(), 0, static_cast<int>(N) - 1);
+    const ErrorStats judged = corrected_window_error(record, s);
+    const Eigen::Index n = N - s;
+    if (effect.active > 0 && u_ff.size() == N && e.tail(n).norm() > 0.0) {
       const ArxModel& m = out.outcome.current;
       const Eigen::VectorXd without =
           e + simulate(m, learner.x0(), record.applied) - simulate(m, learner.x0(), u_ff);
       // In the guard's measure (r - y over the valid samples), which e (bridged, maybe the
       // filtered output) only approximates.
-      effect.uncorrected_norm = without.norm() * out.error.norm / e.norm();
+      effect.uncorrected_norm = without.tail(n).norm() * judged.norm / e.tail(n).norm();
     }
-    out.plan = learner.plan_correction(out.error, effect, out.outcome.next);
+    out.plan = learner.plan_correction(judged, effect, out.outcome.next);
   }
   return out;
 }

@@ -29,7 +29,8 @@ void WithinTrialCorrection::begin_trial(const CorrectionPlan& plan, double max_a
   report_ = {};
 }
 
-bool WithinTrialCorrection::guard_trips(double e_now, const ParameterFilter& filter) noexcept {
+bool WithinTrialCorrection::guard_trips(int k, double e_now,
+                                        const ParameterFilter& filter) noexcept {
   // The one-step residual against its expected variance (nu^2 / S ~ 1 while the model explains
   // the data), smoothed over about ten samples so that one outlier does not cut.
   const ParameterFilterStats& st = filter.stats();
@@ -40,14 +41,15 @@ bool WithinTrialCorrection::guard_trips(double e_now, const ParameterFilter& fil
   }
   last_updates_ = st.updates;
   // A correction pinned at its clip for most of the last ten samples: the loop fights the plant.
+  // The error limit is of y(start + 1) on, the samples the correction acts on (learn_trial).
   return residual_ewma_ > plan_.residual_limit || clip_ewma_ > 0.5 ||
-         std::abs(e_now) > plan_.error_limit;
+         (k > plan_.start_sample && std::abs(e_now) > plan_.error_limit);
 }
 
 double WithinTrialCorrection::input(int k, double u_ff, double r_next, double e_now, bool y_valid,
                                     const ParameterFilter& filter) noexcept {
   if (plan_.gain <= 0.0 || report_.cut || k < plan_.start_sample || !y_valid) return u_ff;
-  if (guard_trips(e_now, filter)) {
+  if (guard_trips(k, e_now, filter)) {
     report_.cut = true;
     report_.cut_sample = k;
     return u_ff;
@@ -136,7 +138,8 @@ void CorrectionPlanner::guard(const ErrorStats& error, const CorrectionReport& r
     }
     creep_ = error.norm > last_norm_ ? creep_ + 1 : 0;
     if (creep_ == 0) creep_from_ = error.norm;
-    const bool creeping = creep_ >= kCreepTrials && error.norm > cfg_.error_growth * creep_from_;
+    const bool creeping =
+        creep_ >= kCreepTrials && error.norm > cfg_.error_growth * creep_from_ && !helped;
     if (creeping) {
       ++counters_.backoffs;
       gain_ = ceiling_ = 0.5 * plan_.gain;
@@ -155,6 +158,9 @@ void CorrectionPlanner::guard(const ErrorStats& error, const CorrectionReport& r
   last_norm_ = error.norm;
   recent_norms_.push_back(error.norm);
   if (recent_norms_.size() > kRecentTrials) recent_norms_.erase(recent_norms_.begin());
+  // Of corrected trials only: trial 0's (u = 0) would set no limit for the next five.
+  if (report.active > 0 && std::isfinite(error.max_abs)) recent_max_.push_back(error.max_abs);
+  if (recent_max_.size() > kRecentTrials) recent_max_.erase(recent_max_.begin());
 }
 
 const CorrectionPlan& CorrectionPlanner::plan_next(const ErrorStats& error,
@@ -184,9 +190,12 @@ const CorrectionPlan& CorrectionPlanner::plan_next(const ErrorStats& error,
   plan_.clip = cfg_.clip;
   plan_.start_sample = cfg_.start_sample;
   plan_.residual_limit = cfg_.residual_limit;
-  plan_.error_limit = std::isfinite(error.max_abs) && error.max_abs > 0.0
-                          ? cfg_.cut_error * error.max_abs
-                          : std::numeric_limits<double>::infinity();
+  // Against the largest error of the recent trials: after one lucky trial a plant's ordinary
+  // step must not look like a loop fighting it.
+  const double recent =
+      recent_max_.empty() ? 0.0 : *std::max_element(recent_max_.begin(), recent_max_.end());
+  plan_.error_limit =
+      recent > 0.0 ? cfg_.cut_error * recent : std::numeric_limits<double>::infinity();
   return plan_;
 }
 
@@ -208,12 +217,18 @@ std::vector<double> CorrectionPlanner::export_state() const {
                            creep_from_,
                            finite_or(last_norm_)};
   s.insert(s.end(), recent_norms_.begin(), recent_norms_.end());
+  // Norms are never negative: -1 marks where the recent maxima start (absent in older states).
+  s.push_back(-1.0);
+  s.insert(s.end(), recent_max_.begin(), recent_max_.end());
   return s;
 }
 
 void CorrectionPlanner::import_state(const std::vector<double>& s) {
   constexpr std::size_t kFixed = 15;
-  if (s.size() < kFixed || s.size() > kFixed + kRecentTrials)
+  const auto mark = std::find(s.begin() + std::min(kFixed, s.size()), s.end(), -1.0);
+  const auto norms = static_cast<std::size_t>(mark - s.begin()) - std::min(kFixed, s.size());
+  const std::size_t maxima = mark == s.end() ? 0 : static_cast<std::size_t>(s.end() - mark - 1);
+  if (s.size() < kFixed || norms > kRecentTrials || maxima > kRecentTrials)
     throw std::invalid_argument("stored within-trial state has " + std::to_string(s.size()) +
                                 " numbers");
   const auto inf_if_negative = [](double v) {
@@ -234,7 +249,8 @@ void CorrectionPlanner::import_state(const std::vector<double>& s) {
   creep_ = static_cast<int>(s[12]);
   creep_from_ = s[13];
   last_norm_ = inf_if_negative(s[14]);
-  recent_norms_.assign(s.begin() + kFixed, s.end());
+  recent_norms_.assign(s.begin() + kFixed, mark);
+  recent_max_.assign(mark == s.end() ? s.end() : mark + 1, s.end());
 }
 
 // ---- the robustness filter -----------------------------------------------------------------

@@ -1,5 +1,6 @@
 // The trial-learning step shared by the daemon and the experiment (learning/trial_learning.hpp)
 // and the typed filter snapshot it learns from.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -7,8 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <akfilc/estimation/axis_estimator.hpp>
-#include <akfilc/simulation/scenario.hpp>
 #include <akfilc/learning/trial_learning.hpp>
+#include <akfilc/simulation/scenario.hpp>
 
 using namespace akfilc;
 
@@ -165,4 +166,28 @@ TEST(FilterSnapshot, ResetIsTheFreshlyConstructedFilter) {
   f.est.save(after);
   EXPECT_EQ(after.parameter_state(), fresh.parameter_state());
   EXPECT_EQ(after.qx, fresh.qx);
+}
+
+TEST(TrialLearning, TheCorrectionsGuardJudgesTheSamplesTheCorrectionActsOn) {
+  // A sensor that drifted 5 cm: in trial 1, y(1..5) start that far off the reference whatever the
+  // input, and the correction (start_sample 5) acts from y(6) on. The next trial's in-trial error
+  // limit is cut_error times the largest error there, not times the start's 5 cm.
+  Fixture f;
+  LearnerConfig lc;
+  lc.within_trial.mode = WithinTrialMode::inverse;
+  AxisLearner learner{f.s.axes[0].nominal, f.s.axes[0].plant.x0, f.s.reference.tracked(0), lc};
+  const Trial t0 = run_trial(f.s, learner, f.est, f.plant, 0);
+  learn_trial(learner, {t0.r, t0.y, t0.yf, nullptr, t0.u, t0.end, true}, {});
+  Trial t = run_trial(f.s, learner, f.est, f.plant, 1);
+  for (int k = 1; k <= 5; ++k) t.y(k) = t.r(k) + 5e-2;
+  double later = 0.0;
+  for (int k = 6; k <= f.s.samples; ++k) later = std::max(later, std::abs(t.r(k) - t.y(k)));
+  ASSERT_LT(later, 1e-2);
+  CorrectionReport corrected;
+  corrected.active = 190;
+  const TrialLearning step =
+      learn_trial(learner, {t.r, t.y, t.yf, nullptr, t.u, t.end, true, &corrected}, {});
+  ASSERT_TRUE(step.learned);
+  EXPECT_DOUBLE_EQ(step.plan.error_limit, WithinTrialConfig{}.cut_error * later);
+  EXPECT_DOUBLE_EQ(step.error.max_abs, 5e-2);  // the report is of the whole trial
 }

@@ -1,6 +1,7 @@
 // The within-trial correction (learning/within_trial.hpp, spec section 9): the one-step inverse
 // on a known estimate, its clip and start, no allocation in the loop's path, the guard, the
 // planning-time map check and the robustness filter, and what a user of akf-ilc-sim sees.
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -106,6 +107,20 @@ TEST(WithinTrialCorrection, TheGuardCutsItForTheRestOfTheTrial) {
   EXPECT_EQ(c.report().cut_sample, 2);
 }
 
+TEST(WithinTrialCorrection, TheErrorLimitWatchesOnlyTheSamplesItActsOn) {
+  // y(start) is the homed start against the sensor's drift, before any correction: no cut there.
+  const ParameterFilter f = known_filter(paper_x(), {1.0}, {0.0, 0.001});
+  WithinTrialCorrection c;
+  CorrectionPlan p = open_plan(0.6);
+  p.start_sample = 5;
+  p.error_limit = 1e-3;
+  c.begin_trial(p, 10.0);
+  EXPECT_NE(c.input(5, 1.0, 0.002, 5e-3, true, f), 1.0);
+  EXPECT_FALSE(c.report().cut);
+  EXPECT_DOUBLE_EQ(c.input(6, 1.0, 0.002, 5e-3, true, f), 1.0);
+  EXPECT_EQ(c.report().cut_sample, 6);
+}
+
 TEST(WithinTrialCorrection, InputAllocatesNothing) {
   AKFILC_SKIP_WITHOUT_ALLOCATION_COUNTER();
   const ArxModel m = second_order_x();
@@ -161,7 +176,6 @@ TEST(CorrectionPlanner, PlansTheFilterWhereTheMapNeedsItAndBacksOffWhenTheErrorG
   EXPECT_EQ(planner.counters().filtered, 1);
   EXPECT_LT(u(100), 0.5);
   EXPECT_NEAR(u.sum(), 1.0, 1e-3);  // unit DC gain
-  EXPECT_DOUBLE_EQ(p.error_limit, 10.0 * 2e-3);
   // The corrected trial's error grew 3x: the gain is halved.
   ErrorStats worse{3e-3, 3e-3, 6e-3, 3e-2};
   EXPECT_DOUBLE_EQ(planner.plan_next(worse, {}, second_order_x(), u).gain, 0.15);
@@ -199,6 +213,46 @@ TEST(CorrectionPlanner, GrowthTheCorrectionReducedIsThePlantsAndKeepsTheGain) {
   EXPECT_EQ(planner.counters().backoffs, 1);
 }
 
+TEST(CorrectionPlanner, TheErrorLimitIsOfTheRecentCorrectedTrialsNotOfTheLastLuckyOne) {
+  WithinTrialConfig wt;
+  wt.mode = WithinTrialMode::inverse;
+  CorrectionPlanner planner(wt, Weights{}, 0.01);
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(200);
+  CorrectionReport corrected;
+  corrected.active = 190;
+  planner.plan_next({0.05, 0.07, 0.2, 1.0}, {}, paper_x(), u);  // trial 0, uncorrected
+  EXPECT_EQ(planner.plan().error_limit, std::numeric_limits<double>::infinity());
+  planner.plan_next({1e-4, 2e-4, 1e-3, 3e-3}, corrected, paper_x(), u);
+  planner.plan_next({1e-6, 2e-6, 1e-5, 3e-5}, corrected, paper_x(), u);
+  EXPECT_DOUBLE_EQ(planner.plan().error_limit, wt.cut_error * 1e-3);
+}
+
+TEST(CorrectionPlanner, ACreepTheCorrectionReducedKeepsTheGain) {
+  // Six corrected trials, each 1.2x the one before (3x in all). Where the error would have been
+  // 100x larger without the correction (a walking plant the correction follows), the gain stays;
+  // where nothing says so (an unmodelled delay), the creep halves it.
+  WithinTrialConfig wt;
+  wt.mode = WithinTrialMode::inverse;
+  CorrectionPlanner followed(wt, Weights{}, 0.01);
+  CorrectionPlanner unknown(wt, Weights{}, 0.01);
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(200);
+  CorrectionReport helped;
+  helped.active = 190;
+  CorrectionReport silent = helped;
+  for (int i = 0; i < 7; ++i) {
+    const double n = 1e-3 * std::pow(1.2, i);
+    helped.uncorrected_norm = 100.0 * n;
+    followed.plan_next({n / 14, n / 14, n / 5, n}, i == 0 ? CorrectionReport{} : helped, paper_x(),
+                       u);
+    unknown.plan_next({n / 14, n / 14, n / 5, n}, i == 0 ? CorrectionReport{} : silent, paper_x(),
+                      u);
+  }
+  EXPECT_EQ(followed.counters().backoffs, 0);
+  EXPECT_DOUBLE_EQ(followed.plan().gain, 0.6);
+  EXPECT_EQ(unknown.counters().backoffs, 1);
+  EXPECT_DOUBLE_EQ(unknown.plan().gain, 0.3);
+}
+
 TEST(CorrectionPlanner, WithoutTheFilterAMapAboveTheLimitAtEveryGainTurnsTheCorrectionOff) {
   // The default: on second-order X at g = 0.3 the map exceeds 1 and halving the gain does not
   // bring it below the limit before min_gain, so the trial runs uncorrected and u is untouched.
@@ -228,6 +282,18 @@ TEST(CorrectionPlanner, StateRoundTrips) {
   EXPECT_DOUBLE_EQ(b.guard_gain(), a.guard_gain());
   EXPECT_EQ(b.counters().backoffs, 1);
   EXPECT_THROW(b.import_state({1.0, 2.0}), std::invalid_argument);
+  // The recent maxima set the next error limit, and a state written before them still loads.
+  CorrectionReport corrected;
+  corrected.active = 190;
+  a.plan_next({1e-3, 1e-3, 2e-3, 1e-2}, corrected, second_order_x(), u);
+  b.import_state(a.export_state());
+  EXPECT_DOUBLE_EQ(b.plan_next({1e-3, 1e-3, 1e-3, 1e-2}, corrected, paper_x(), u).error_limit,
+                   wt.cut_error * 2e-3);
+  std::vector<double> older = a.export_state();
+  older.erase(std::find(older.begin() + 15, older.end(), -1.0), older.end());
+  EXPECT_NO_THROW(b.import_state(older));
+  EXPECT_DOUBLE_EQ(b.plan_next({1e-3, 1e-3, 1e-3, 1e-2}, corrected, paper_x(), u).error_limit,
+                   wt.cut_error * 1e-3);
 }
 
 TEST(WithinTrialExperiment, TheCorrectionBeatsAutoOnThePaperScenario) {

@@ -11,11 +11,11 @@
 //                          residual leaves its expected variance, the correction sits at its
 //                          clip (a loop that oscillates), or the error outgrows the last trial's
 //   CorrectionPlanner      the learner side: halves the gain (below min_gain: off for good) when a
-//                          corrected trial's error grew (and, on the trial's model, the
-//                          correction did not make it smaller: a plant that jumped is no
-//                          reason) or was cut (a cut also caps the gain at
-//                          half of what was cut; so does error creeping up trial after trial,
-//                          which after a cut turns it off), lets it recover otherwise, checks the
+//                          corrected trial's error grew or crept up trial after trial (and, on
+//                          the trial's model, the correction did not make it smaller: a plant
+//                          that moved is no reason) or was cut (a cut also caps the gain at
+//                          half of what was cut; so does a creep, which after a cut turns it
+//                          off), lets it recover otherwise, judging y(start + 1..N), checks the
 //                          trial-domain map (spec section 9) |Q(w)| rho/(rho + q|G(w)|^2) |F(w)| <
 //                          map_limit on the planned model, choosing the gain and the zero-phase
 //                          robustness filter Q
@@ -41,17 +41,18 @@ WithinTrialMode parse_within_trial_mode(const std::string& s);  ///< throws std:
 std::string to_string(WithinTrialMode m);
 
 struct WithinTrialConfig {
-  double gain = 0.6;             ///< g in (0, 1]
-  double clip = 0.2;             ///< |u - u_ff| <= clip * max|u_ff|
-  double filter_cutoff = 0.0;    ///< Hz of the robustness filter where the map check needs it (0: off)
-  double map_limit = 0.98;       ///< the largest trial-domain map allowed at planning
+  double gain = 0.6;  ///< g in (0, 1]
+  double clip = 0.2;  ///< |u - u_ff| <= clip * max|u_ff|
+  double filter_cutoff =
+      0.0;                  ///< Hz of the robustness filter where the map check needs it (0: off)
+  double map_limit = 0.98;  ///< the largest trial-domain map allowed at planning
   double residual_limit = 25.0;  ///< in-trial guard: smoothed nu^2 / S above this cuts
-  double cut_error = 10.0;       ///< in-trial guard: |e(k)| above this x the last trial's max cuts
-  double error_growth = 2.0;     ///< between trials: ||e|| above this x the recent median halves g
-  double recovery = 1.25;        ///< between trials: g grows by this after a trial at or below the
-                                 ///< recent median
-  double min_gain = 0.05;        ///< the guard turns the correction off below this gain
-  int start_sample = 5;          ///< no correction for k < start_sample
+  double cut_error = 10.0;    ///< in-trial guard: |e(k)| above this x the last 5 trials' max cuts
+  double error_growth = 2.0;  ///< between trials: ||e|| above this x the recent median halves g
+  double recovery = 1.25;     ///< between trials: g grows by this after a trial at or below the
+                              ///< recent median
+  double min_gain = 0.05;     ///< the guard turns the correction off below this gain
+  int start_sample = 5;       ///< no correction for k < start_sample
   WithinTrialMode mode = WithinTrialMode::off;
 };
 
@@ -61,7 +62,8 @@ struct CorrectionPlan {
   double clip = 0.0;  ///< |du| <= clip * max |u_ff|
   int start_sample = 0;
   double residual_limit = std::numeric_limits<double>::infinity();
-  double error_limit = std::numeric_limits<double>::infinity();  ///< in-trial guard [m]
+  double error_limit =
+      std::numeric_limits<double>::infinity();  ///< in-trial guard on y(k > start) [m]
 };
 
 /// What the loop did with a trial's correction.
@@ -89,7 +91,7 @@ class WithinTrialCorrection {
   const CorrectionReport& report() const noexcept { return report_; }
 
  private:
-  bool guard_trips(double e_now, const ParameterFilter& filter) noexcept;
+  bool guard_trips(int k, double e_now, const ParameterFilter& filter) noexcept;
 
   CorrectionPlan plan_;
   double max_u_ff_ = 0.0;
@@ -123,6 +125,8 @@ class CorrectionPlanner {
   /// The largest |Q(w)| rho/(rho + q|G(w)|^2) |F(w)| over w in (0, pi] (filtered: with Q).
   double map_peak(const ArxModel& model, double gain, bool filtered) const;
   bool enabled() const { return cfg_.mode == WithinTrialMode::inverse; }
+  /// The first sample the correction acts on: the guard judges the error from y(start + 1) on.
+  int start_sample() const { return cfg_.start_sample; }
 
   std::vector<double> export_state() const;
   void import_state(const std::vector<double>& s);  ///< throws std::invalid_argument
@@ -139,6 +143,7 @@ class CorrectionPlanner {
   double creep_from_ = 0.0;  ///< ... from this norm
   double last_norm_ = std::numeric_limits<double>::infinity();
   std::vector<double> recent_norms_;  ///< of the last trials, for the growth test
+  std::vector<double> recent_max_;    ///< their largest errors, for the in-trial error limit
   CorrectionPlan plan_;
   CorrectionCounters counters_;
 };
