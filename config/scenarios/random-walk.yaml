@@ -1,5 +1,8 @@
 # The second-order axes of second-order.yaml under the paper's wear, wander and drift plus random
 # walks of the poles, the gain and the offset: change that no trend predicts (docs/experiment.md).
+# No between-trial predictor can learn it (the law handed each next model without its random
+# step is 6-10x the true-model law), so this machine runs with the within-trial correction,
+# which sees each trial's plant while it runs (akf-ilc-sim --within-trial off: without it).
 name: random-walk
 trials: 50
 seed: 1
@@ -12,6 +15,7 @@ learning:
   rho: 1.0e-3
   solver: riccati
   error_source: measured
+  within_trial: {mode: inverse}   # for hold, trend and auto; see the top
 axes:
   - name: X
     plant:

@@ -1,7 +1,7 @@
 // akf-ilc-sim: the offline experiment of the paper (spec section 8).
 //
 //   akf-ilc-sim SCENARIO.yaml --out DIR [--methods pid,norm-ilc,akf-hold,akf-trend,akf-auto]
-//               [--trials N] [--seed S] [--sweep q1,q2,...] [--quiet]
+//               [--trials N] [--seed S] [--sweep q1,q2,...] [--within-trial MODE] [--quiet]
 //
 // Exit status: 0 done, 2 bad command line or scenario (nothing is written), 1 other failures.
 
@@ -28,7 +28,7 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: akf-ilc-sim SCENARIO.yaml --out DIR [--methods LIST] [--trials N] [--seed S]\n"
-    "                   [--sweep Q1,Q2,...] [--quiet]\n"
+    "                   [--sweep Q1,Q2,...] [--within-trial off|inverse] [--quiet]\n"
     "  --out DIR  where the CSV files go (required)\n"
     "  --methods  comma-separated: pid, norm-ilc, akf-hold, akf-trend, akf-auto, akf-auto-wt,\n"
     "             oracle, oracle-causal\n"
@@ -36,6 +36,8 @@ constexpr const char* kUsage =
     "  --trials   number of trials (default: the scenario's, 50 in the shipped ones)\n"
     "  --seed     seed of the noise streams (default: the scenario's)\n"
     "  --sweep    run once per value of the tracking weight q (the paper's Fig. 3)\n"
+    "  --within-trial  the within-trial correction of akf-hold, akf-trend and akf-auto on every\n"
+    "             axis, whatever the scenario says (akf-auto-wt: always inverse)\n"
     "  --quiet    no per-trial progress\n"
     "  --help     this text\n"
     "  --version  the version and the git revision it was built from\n"
@@ -99,6 +101,7 @@ struct SimOptions {
   std::string out_dir;
   std::string methods_arg;
   std::string sweep_arg;
+  std::string within_trial_arg;
   long trials = -1;
   long seed = -1;
   bool quiet = false;
@@ -123,6 +126,9 @@ SimOptions parse_cli(int argc, char** argv) {
       case 'w':
         o.sweep_arg = arg;
         break;
+      case 'c':
+        o.within_trial_arg = arg;
+        break;
       case 'q':
         o.quiet = true;
         break;
@@ -134,8 +140,9 @@ SimOptions parse_cli(int argc, char** argv) {
                                   {"trials", 't'},
                                   {"seed", 's'},
                                   {"sweep", 'w'},
+                                  {"within-trial", 'c'},
                                   {"quiet", 'q', no_argument}},
-                                 on_option, "o:m:t:s:w:qh");
+                                 on_option, "o:m:t:s:w:c:qh");
   if (first != argc - 1) kCli.usage_error("expected exactly one scenario file");
   if (o.out_dir.empty()) kCli.usage_error("--out DIR is required");
   o.scenario_path = argv[first];
@@ -162,6 +169,11 @@ Plan build_plan(const SimOptions& o) {
                          a.plant.name + " would drive its gain to zero");
       }
     }
+  }
+  if (!o.within_trial_arg.empty()) {
+    const akfilc::WithinTrialMode mode = akfilc::parse_within_trial_mode(o.within_trial_arg);
+    p.scenario.within_trial.mode = mode;
+    for (auto& a : p.scenario.axes) a.within_trial.mode = mode;
   }
   for (const auto& m : split(o.methods_arg)) p.methods.push_back(akfilc::parse_method(m));
   for (const auto& q : split(o.sweep_arg)) {

@@ -129,6 +129,36 @@ TEST(SimCli, BadCommandLine) {
   EXPECT_EQ(run(scenario + " --out /tmp/x --methods pid,nonsense").status, 2);
   EXPECT_EQ(run(scenario + " --out /tmp/x --trials zero").status, 2);
   EXPECT_EQ(run("/nonexistent.yaml --out /tmp/x").status, 2);
+  const Result mode = run(scenario + " --out /tmp/x --within-trial sometimes");
+  EXPECT_EQ(mode.status, 2);
+  EXPECT_NE(mode.output.find("sometimes"), std::string::npos) << mode.output;
+}
+
+TEST(SimCli, WithinTrialOverridesTheScenarioForAuto) {
+  // akf-auto with --within-trial inverse is akf-auto-wt; with off on a scenario that turns the
+  // correction on, it is akf-auto of the scenario without it.
+  const fs::path out = fs::path(::testing::TempDir()) / "akf_cli_wt";
+  const std::string paper = std::string(AKFILC_SOURCE_DIR) + "/config/scenarios/paper.yaml";
+  const auto steady = [&](const std::string& args, const std::string& method) {
+    fs::remove_all(out);
+    const Result r = run(args + " --out " + out.string() + " --trials 8 --quiet");
+    EXPECT_EQ(r.status, 0) << r.output;
+    std::ifstream in(out / "summary.csv");
+    std::string rows;
+    for (std::string line; std::getline(in, line);)
+      if (line.rfind(method + ",", 0) == 0) rows += line.substr(method.size()) + "\n";
+    return rows;
+  };
+  const std::string wt = steady(paper + " --methods akf-auto-wt", "akf-auto-wt");
+  const std::string plain = steady(paper + " --methods akf-auto", "akf-auto");
+  ASSERT_FALSE(wt.empty());
+  EXPECT_NE(wt, plain);
+  EXPECT_EQ(steady(paper + " --methods akf-auto --within-trial inverse", "akf-auto"), wt);
+  const fs::path on = fs::path(::testing::TempDir()) / "akf_cli_wt_on.yaml";
+  std::ofstream(on) << replace(paper_text(), "  error_source: measured\n",
+                               "  error_source: measured\n  within_trial: {mode: inverse}\n");
+  EXPECT_EQ(steady(on.string() + " --methods akf-auto", "akf-auto"), wt);
+  EXPECT_EQ(steady(on.string() + " --methods akf-auto --within-trial off", "akf-auto"), plain);
 }
 
 TEST(SimCli, WritesTheCsvFilesAndTheTable) {
