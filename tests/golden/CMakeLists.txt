@@ -37,6 +37,16 @@ foreach(variant quick full)
                    --seeds ${seeds} --check --bounds ${CMAKE_CURRENT_SOURCE_DIR}/bounds.csv)
   set_tests_properties(experiment.acceptance_${variant} PROPERTIES LABELS ${label} TIMEOUT 600)
 endforeach()
+# Issue 11's no-divergence rule where it holds: with the within-trial correction no trial's MAE
+# above 2x the same trial's without it, 100 trials, seeds 1-30, on the higher-order axes with and
+# without variation (the robustness scenarios fail it: docs/experiment.md).
+add_test(NAME experiment.within_trial_no_divergence
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/within-trial-table
+                 --sim $<TARGET_FILE:akf-ilc-sim> --out ${CMAKE_CURRENT_BINARY_DIR}/no-divergence
+                 --seeds 1-30 --trials 100 --max-trial-ratio 2
+                 --scenarios second-order,third-order,resonant,random-walk,second-order-repetitive)
+set_tests_properties(experiment.within_trial_no_divergence PROPERTIES LABELS experiment
+                     TIMEOUT 900)
 # tools/run-experiment from a fresh clone (builds akf-ilc-sim in a folder of its own: minutes).
 add_test(NAME experiment.fresh_clone
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fresh_experiment.sh ${PROJECT_SOURCE_DIR}
