@@ -28,6 +28,7 @@ add_library(akfilc_core
   learning/missing_samples.cpp
   learning/trial_learning.cpp
   learning/within_trial.cpp
+  learning/candidate_tracking.cpp
 )
 add_library(akfilc::core ALIAS akfilc_core)
 target_include_directories(akfilc_core PUBLIC

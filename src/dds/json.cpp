@@ -103,7 +103,7 @@ std::string to_json(const akfilc_dds_TrialStatus& s, std::int64_t received_ns) {
       s.saturations, "rejected_samples", s.rejected_samples, "trial_end_ns", s.trial_end_ns,
       "stamp_ns", s.stamp_ns, "wt_gain", s.wt_gain, "wt_active", s.wt_active, "wt_cut", s.wt_cut,
       "wt_backoffs", s.wt_backoffs, "wt_disabled", s.wt_disabled, "state_saved", s.state_saved,
-      "persist_error", s.persist_error);
+      "persist_error", s.persist_error, "predictor_scores", s.predictor_scores);
   return line(j);
 }
 

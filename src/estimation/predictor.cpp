@@ -120,10 +120,16 @@ Eigen::Vector3d Predictor::variances(const TrialEstimate& e) const {
   return (J * e.covariance * J.transpose()).diagonal();
 }
 
-void Predictor::observe(const TrialEstimate& estimate, const TrialSignals* signals) {
-  // Score the predictions made for this trial, once the trend has a rate.
-  if (signals != nullptr && observations_ >= 2 && prev_y_.size() == signals->measured.size())
+void Predictor::observe(const TrialEstimate& estimate, const TrialSignals* signals,
+                        const std::array<double, kCandidates>* tracking) {
+  // Score the predictions made for this trial, once the trend has a rate: by the tracking they
+  // gave where the learner measured it, else by the output they predicted.
+  if (observations_ >= 2 && tracking != nullptr) {
+    add_scores(*tracking);
+  } else if (signals != nullptr && observations_ >= 2 &&
+             prev_y_.size() == signals->measured.size()) {
     score(*signals);
+  }
   remember(signals);
   update_trend(quantities(estimate.model), variances(estimate));
   ++observations_;
@@ -142,8 +148,7 @@ void Predictor::score(const TrialSignals& s) {
   const Eigen::Index N = s.applied.size();
   if (s.measured.size() != N + 1) return;
   const Eigen::VectorXd base = prev_y_.tail(N) - simulate(current_, s.x0, prev_u_);
-  const double lambda = cfg_.forgetting;
-  weight_sum_ = lambda * weight_sum_ + 1.0;
+  std::array<double, kCandidates> mse{};
   for (int c = 0; c < kCandidates; ++c) {
     const Eigen::VectorXd y_hat = base + forecast_response(forecast_of(c), s.x0, s.applied);
     double sum = 0.0;
@@ -155,10 +160,17 @@ void Predictor::score(const TrialSignals& s) {
       sum += e * e;
       ++n;
     }
-    double mse = n > 0 ? sum / n : 0.0;
-    if (!std::isfinite(mse)) mse = std::numeric_limits<double>::max();
+    mse[c] = n > 0 ? sum / n : 0.0;
+  }
+  add_scores(mse);
+}
+
+void Predictor::add_scores(const std::array<double, kCandidates>& mse) {
+  weight_sum_ = cfg_.forgetting * weight_sum_ + 1.0;
+  for (int c = 0; c < kCandidates; ++c) {
+    const double m = std::isfinite(mse[c]) ? mse[c] : std::numeric_limits<double>::max();
     // Bias-corrected exponentially weighted mean: early scores are plain averages.
-    j_[c] += (mse - j_[c]) / weight_sum_;
+    j_[c] += (m - j_[c]) / weight_sum_;
   }
   ++scored_;
 }

@@ -16,7 +16,8 @@ AxisLearner::AxisLearner(const ArxModel& nominal, double x0, const Eigen::Vector
       guard_(config.divergence),
       u_(Eigen::VectorXd::Zero(reference.size())),
       prior_(nominal),
-      planner_(config.within_trial, config.weights, config.period) {
+      planner_(config.within_trial, config.weights, config.period),
+      scratch_law_(config.weights, config.solver) {
   guard_.set_idle_error(
       (reference - free_response(nominal, x0, static_cast<int>(reference.size()))).norm());
 }
@@ -28,7 +29,16 @@ LearnOutcome AxisLearner::learn(const Eigen::VectorXd& e_i,
   // G^_i is what the filter ended the trial with (the prior itself if it never updated).
   ArxModel current = estimate ? estimate->model : prior_;
   const int guarded = predictor_.guarded();
-  if (estimate) predictor_.observe(*estimate, signals);
+  const bool automatic = cfg_.predictor == PredictorKind::automatic;
+  if (estimate) {
+    // u_ is what the plant received (learn_trial sets it): the plans are scored on it if it was
+    // the one planned.
+    std::optional<CandidateTracking::Scores> tracked;
+    if (automatic && signals != nullptr)
+      tracked = tracking_.score(estimate->model, x0_, u_, e_i, signals->valid);
+    predictor_.observe(*estimate, signals, tracked ? &*tracked : nullptr);
+  }
+  const Eigen::VectorXd u_i = u_;
   const Forecast forecast = predictor_.forecast();
   const ArxModel& next = forecast.model;
   std::string event;
@@ -41,7 +51,9 @@ LearnOutcome AxisLearner::learn(const Eigen::VectorXd& e_i,
     event += (event.empty() ? "" : "; ") + std::string("current model: ") + why;
   }
   LearnOutcome out = apply(e_i, current, forecast, predictor_.describe());
-  if (cfg_.predictor == PredictorKind::automatic) out.scores = predictor_.scores();
+  if (automatic && !out.diverged)
+    tracking_.plan(scratch_law_, current, predictor_, x0_, u_i, e_i, u_);
+  if (automatic) out.scores = predictor_.scores();
   out.guarded = predictor_.guarded() + current_fallbacks_;
   out.guard_event = event;
   prior_ = next;
@@ -88,7 +100,8 @@ std::vector<std::pair<std::string, std::vector<double>>> AxisLearner::export_sta
           {"prior", prior},
           {"predictor", predictor_.export_state()},
           {"guard", guard_.export_state()},
-          {"within_trial", planner_.export_state()}};
+          {"within_trial", planner_.export_state()},
+          {"candidate_plans", tracking_.export_state()}};
 }
 
 void AxisLearner::import_state(
@@ -110,8 +123,10 @@ void AxisLearner::import_state(
   }
   predictor_.import_state(find("predictor"));
   guard_.import_state(find("guard"));
+  tracking_.clear();  // absent in states before it existed: the next score is the output's
   for (const auto& [k, v] : state) {
     if (k == "within_trial") planner_.import_state(v);  // absent in states before it existed
+    if (k == "candidate_plans") tracking_.import_state(v, u_.size());
   }
   u_ = Eigen::Map<const Eigen::VectorXd>(input.data(), static_cast<Eigen::Index>(input.size()));
   prior_ = ArxModel::from_theta(nominal_.na, nominal_.nb, prior.data());

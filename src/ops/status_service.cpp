@@ -209,6 +209,7 @@ struct StatusService::Impl {
       m.wt_disabled = a.wt_disabled;
       m.state_saved = r.state_saved;
       m.persist_error = dds::dup(r.persist_error);
+      set_seq(m.predictor_scores, a.predictor_scores.data(), a.predictor_scores.size(), true);
       count_written(dds_write(w_status, &m), "a trial status");
       akfilc_dds_TrialStatus_free(&m, DDS_FREE_CONTENTS);
     }

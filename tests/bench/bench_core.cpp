@@ -8,6 +8,7 @@
 
 #include <akfilc/estimation/axis_estimator.hpp>
 #include <akfilc/estimation/parameter_filter.hpp>
+#include <akfilc/learning/axis_learner.hpp>
 #include <akfilc/learning/ilc_law.hpp>
 #include <akfilc/learning/solver.hpp>
 #include <akfilc/learning/within_trial.hpp>
@@ -156,6 +157,28 @@ BENCHMARK_CAPTURE(BM_IlcUpdate, dense, SolverKind::dense)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1)
     ->Complexity(benchmark::oNCubed);
+
+// One between-trial step of one axis with auto (spec 5c, 6 and 10): the predictor's update and
+// scores, the law, and the plans of the four candidates auto did not choose (what its tracking
+// score needs); compare with BM_IlcUpdate, the law alone.
+void BM_AxisLearnerAuto(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const ArxModel m = paper_x();
+  const Eigen::VectorXd r = Eigen::VectorXd::Constant(n, 0.1);
+  AxisLearner learner(m, 0.0, r, LearnerConfig{});
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(n, 0.1);
+  const Eigen::VectorXd y = Eigen::VectorXd::Constant(n + 1, 0.05);
+  const Eigen::VectorXd e = smooth_error(n);
+  TrialEstimate est{m, Eigen::MatrixXd::Identity(3, 3) * 1e-14};
+  const TrialSignals signals{u, y, 0.0, nullptr};
+  int i = 0;
+  for (auto _ : state) {
+    est.model.b[0] = 0.000691 * (1.0 - 1e-4 * (i++ % 100));  // a wearing plant
+    learner.set_input(learner.input().size() == n ? learner.input() : u);
+    benchmark::DoNotOptimize(learner.learn(e, est, &signals).error.norm);
+  }
+}
+BENCHMARK(BM_AxisLearnerAuto)->Arg(200)->Arg(2000)->Unit(benchmark::kMicrosecond);
 
 // The solver alone, for the second-order model (state dimension 2).
 void BM_RiccatiSolveSecondOrder(benchmark::State& state) {

@@ -144,7 +144,15 @@ TEST(OpsMonitor, JsonGetsEveryTrialOfBothAxesInOrderWithTheDaemonsNumbers) {
       EXPECT_EQ(j["learned"].get<bool>(), row->learned) << j;
       EXPECT_EQ(j["theta"].size(), j["theta_std"].size()) << j;
       EXPECT_EQ(j["theta"].empty(), !row->learned) << j;
+      EXPECT_EQ(j["predictor_scores"].size(), row->learned ? 5U : 0U) << j;
     }
+    // auto (the default) has scored its five candidates by the last trial learned from.
+    const auto learned =
+        std::find_if(v.rbegin(), v.rend(), [](const json& j) { return j["learned"].get<bool>(); });
+    ASSERT_NE(learned, v.rend()) << axis;
+    ASSERT_GE((*learned)["trial"].get<long>(), 3) << *learned;
+    for (const auto& s : (*learned)["predictor_scores"])
+      EXPECT_TRUE(s.is_number() && s.get<double>() > 0.0) << *learned;
     // Learning: the daemon's own numbers fall, and the monitor shows the same fall.
     const double first = v.front()["mae"].get<double>(), last = v.back()["mae"].get<double>();
     EXPECT_LT(last, 0.5 * first) << axis << ": MAE " << first << " -> " << last;

@@ -16,14 +16,19 @@ TEST(StateExport, LearnerAndFilterRestoredContinueBitForBit) {
   AxisEstimator est(ax.nominal, ax.plant.x0, s.filter, s.state_filter);
   AxisPlant plant(ax.plant, 1, 0);
   const Eigen::VectorXd r = s.reference.tracked(0);
+  // With the trial's signals, so that auto scores its candidates (by the tracking their plans
+  // gave: the plans are part of the state).
   auto trial = [&](AxisLearner& learner, AxisEstimator& e, AxisPlant& p, int i) {
-    e.begin_trial(learner.prior(), p.begin_trial(i).measured);
-    Eigen::VectorXd y(s.samples);
+    Eigen::VectorXd y(s.samples + 1);
+    y(0) = p.begin_trial(i).measured;
+    e.begin_trial(learner.prior(), y(0));
+    const Eigen::VectorXd u = learner.input();
     for (int k = 0; k < s.samples; ++k) {
-      y(k) = p.step(learner.input()(k)).measured;
-      e.step(learner.input()(k), y(k));
+      y(k + 1) = p.step(u(k)).measured;
+      e.step(u(k), y(k + 1));
     }
-    return learner.learn(r - y, e.estimate());
+    const TrialSignals signals{u, y, ax.plant.x0, nullptr};
+    return learner.learn(r - y.tail(s.samples), e.estimate(), &signals);
   };
   for (int i = 0; i < 8; ++i) trial(a, est, plant, i);
 
@@ -40,7 +45,9 @@ TEST(StateExport, LearnerAndFilterRestoredContinueBitForBit) {
     EXPECT_EQ(oa.error.mae, ob.error.mae) << "trial " << i;
     EXPECT_EQ(a.input(), b.input()) << "trial " << i;
     EXPECT_EQ(oa.predictor, ob.predictor);
+    EXPECT_EQ(oa.scores, ob.scores) << "trial " << i;
   }
+  EXPECT_GT(a.predictor().scored(), 8);
 }
 
 TEST(StateExport, ImportRejectsStateOfOtherShape) {

@@ -19,7 +19,7 @@ struct AxisReport {
   double solve_ms = 0.0;
   std::uint32_t bad_samples = 0;  ///< missing or rejected
   std::uint32_t saturations = 0;
-  /// auto's output scores per candidate (hold, offset, gain + offset, all, response), RMS [m];
+  /// auto's scores per candidate (hold, offset, gain + offset, all, response), RMS [m];
   /// NaN: none
   std::vector<double> predictor_scores;
   int model_fallbacks = 0;  ///< model-guard fallbacks so far

@@ -18,10 +18,13 @@
 //          poorly identified one by one, the response to the trial's input is identified well.
 //   auto   five candidates: hold, trend of the offset only, of gain and offset, of all three,
 //          and the response trend.
-//          Each is scored by how well its predicted model explained the trial that followed:
-//          the recorded input replayed through the candidate's model, as the law uses it
-//          (incrementally, from the trial before), against the recorded output
-//          (J = exponentially weighted mean square of y - y^). A more extrapolating candidate
+//          Each is scored by the tracking its plan gave the trial that followed, as the
+//          learner measures it (candidate_tracking.hpp: J = exponentially weighted mean square
+//          of the error the candidate's plan would have left). Where the learner has no such
+//          score (the plant did not receive the plan), by how well its predicted model
+//          explained that trial: the recorded input replayed through the candidate's model, as
+//          the law uses it (incrementally, from the trial before), against the recorded output
+//          (the mean square of y - y^). A more extrapolating candidate
 //          takes over when J < switch_on J_current, a less extrapolating one when
 //          J < J_current / switch_off, after min_evidence scored trials. A plant that does not
 //          change gives the trends only extrapolated noise; a drifting one makes hold's output
@@ -55,7 +58,7 @@ struct PredictorConfig {
   double rate0_std = 0.01;         ///< initial rate std per trial, rho and beta
   double rate0_offset_std = 1e-4;  ///< initial rate std per trial, offset [m]
   // auto
-  double forgetting = 0.9;   ///< weight of the past in the output scores
+  double forgetting = 0.9;   ///< weight of the past in the scores
   double switch_on = 0.8;    ///< a more extrapolating candidate below this fraction of the current
   double switch_off = 0.95;  ///< a less extrapolating one below 1 / switch_off of the current
   int min_evidence = 3;      ///< scored trials before auto may leave hold
@@ -71,7 +74,7 @@ struct TrialEstimate {
   Eigen::MatrixXd covariance;  ///< of theta = [a, b, gamma]
 };
 
-/// The trial the estimate came from, for auto's output score.
+/// The trial the estimate came from, for auto's output score (where it has no tracking score).
 struct TrialSignals {
   const Eigen::VectorXd& applied;       ///< u(0..N-1), what the plant received
   const Eigen::VectorXd& measured;      ///< y(0..N)
@@ -86,13 +89,17 @@ class Predictor {
 
   Predictor(PredictorKind kind, const ArxModel& nominal, const PredictorConfig& config = {});
 
-  /// Takes the estimate of the trial just finished (and, for auto's score, that trial's input
-  /// and output; without them auto keeps its choice).
-  void observe(const TrialEstimate& estimate, const TrialSignals* signals = nullptr);
+  /// Takes the estimate of the trial just finished and, for auto's score, the mean square
+  /// tracking error each candidate's plan gave it (`tracking`), or else that trial's input and
+  /// output (`signals`); without either auto keeps its choice.
+  void observe(const TrialEstimate& estimate, const TrialSignals* signals = nullptr,
+               const std::array<double, kCandidates>* tracking = nullptr);
   /// theta^_{i+1|i}, guarded. Before any observation: the nominal model.
   ArxModel predict() const { return prediction_; }
   /// The prediction as the law uses it: the model, and for the response trend its extrapolation.
   Forecast forecast() const { return forecast_of(choice_); }
+  /// Candidate c's prediction (0 hold, 1 offset, 2 gain and offset, 3 all, 4 response).
+  Forecast candidate_forecast(int c) const { return forecast_of(c); }
   /// The latest estimate (hold's prediction), or the nominal model before any.
   const ArxModel& current() const { return current_; }
 
@@ -102,8 +109,8 @@ class Predictor {
   /// Short label: "hold", "trend", or for auto "auto(hold)", "auto(trend:o)",
   /// "auto(trend:gain,o)", "auto(trend:pole,gain,o)", "auto(trend:response)".
   std::string describe() const;
-  /// auto's scores per candidate: RMS one-trial-ahead output prediction error [m] (NaN before
-  /// the first scored trial).
+  /// auto's scores per candidate: the RMS of what it was scored on [m], the tracking error its
+  /// plans gave (or the one-trial-ahead output prediction error); NaN before the first score.
   std::array<double, kCandidates> scores() const;
   int scored() const { return scored_; }
   /// The trend filters' rate estimates per trial: [rho, beta, o].
@@ -124,6 +131,7 @@ class Predictor {
   ArxModel candidate_model(int candidate) const;
   Forecast forecast_of(int candidate) const;
   void score(const TrialSignals& s);
+  void add_scores(const std::array<double, kCandidates>& mse);
   void remember(const TrialSignals* s);
   void update_trend(const Eigen::Vector3d& z, const Eigen::Vector3d& var);
   void decide();

@@ -50,7 +50,7 @@ struct AxisTrialRecord {
   double contraction = 0.0;  ///< of the update after this trial (NaN: no learning)
   bool monotonic = true;
   std::string predictor;
-  std::array<double, Predictor::kCandidates> scores{};  ///< auto's output scores [m] (NaN: none)
+  std::array<double, Predictor::kCandidates> scores{};  ///< auto's scores [m] (NaN: none)
   int guarded = 0;                                      ///< model-guard fallbacks so far
   double a_hat = 0.0;  ///< first coefficients of the model the next input was planned with
   double b_hat = 0.0;

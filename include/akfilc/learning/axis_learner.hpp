@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include <akfilc/estimation/predictor.hpp>
+#include <akfilc/learning/candidate_tracking.hpp>
 #include <akfilc/learning/diagnostics.hpp>
 #include <akfilc/learning/ilc_law.hpp>
 #include <akfilc/learning/within_trial.hpp>
@@ -42,7 +43,7 @@ struct LearnOutcome {
   ArxModel current;  ///< G^_i: the model of the trial just run
   ArxModel next;     ///< G^_{i+1}: the model the next input was planned with
   std::string predictor;
-  /// auto's output scores per candidate (Predictor::scores(); NaN for hold, trend, the baseline).
+  /// auto's scores per candidate (Predictor::scores(); NaN for hold, trend, the baseline).
   std::array<double, Predictor::kCandidates> scores{};
   int guarded = 0;          ///< model-guard fallbacks so far
   std::string guard_event;  ///< why the model of this trial was replaced (empty: it was not)
@@ -57,7 +58,8 @@ class AxisLearner {
   /// After trial i: e_i = r - y_i and, for the adaptive learner, the parameter filter's
   /// end-of-trial estimate (nullopt when the trial did not excite the filter enough to count).
   /// Computes u_{i+1} unless the guard has fired.
-  /// signals: the trial's input and output, for auto's output score (nullptr: not scored).
+  /// signals: the trial's input and output, for auto's score (nullptr: not scored): the
+  /// tracking each candidate's plan gave (candidate_tracking.hpp), or its output prediction.
   LearnOutcome learn(const Eigen::VectorXd& e_i, const std::optional<TrialEstimate>& estimate,
                      const TrialSignals* signals = nullptr);
   /// The same law with models given from outside (the oracle of the experiment).
@@ -73,7 +75,8 @@ class AxisLearner {
   bool diverged() const { return guard_.tripped(); }
 
   /// The learner's state as named arrays of numbers (for persistence): "input", "prior",
-  /// "predictor", "guard". restore() throws std::invalid_argument for arrays that do not fit.
+  /// "predictor", "guard", "within_trial", "candidate_plans" (the last two may be absent in a
+  /// stored state). import_state throws std::invalid_argument for arrays that do not fit.
   std::vector<std::pair<std::string, std::vector<double>>> export_state() const;
   void import_state(const std::vector<std::pair<std::string, std::vector<double>>>& state);
   /// Replaces the next input (e.g. restored, or kept when a trial is not learned from).
@@ -101,6 +104,8 @@ class AxisLearner {
   ArxModel prior_;
   CorrectionPlanner planner_;
   int current_fallbacks_ = 0;  ///< end-of-trial estimates the guard replaced
+  IlcLaw scratch_law_;         ///< plans the candidates auto did not choose
+  CandidateTracking tracking_;
 };
 
 }  // namespace akfilc

@@ -150,12 +150,22 @@ void write_csv(const std::string& dir, const daemon::DaemonConfig& cfg,
   namespace fs = std::filesystem;
   fs::create_directories(dir);
   std::ofstream t(fs::path(dir) / "trials.csv");
-  t << "trial,method,axis,mae,learned,overruns,solve_ms,predictor\n" << std::setprecision(10);
+  t << "trial,method,axis,mae,learned,overruns,solve_ms,predictor,score_hold,score_offset,"
+       "score_gain,score_all,score_response\n"
+    << std::setprecision(10);
   for (const auto& r : reports) {
     for (std::size_t j = 0; j < r.mae.size(); ++j) {
       t << r.trial << ",akf-ilcd," << csv_field(cfg.axes[j].name) << ',' << r.mae[j] << ','
         << (r.learned ? 1 : 0) << ',' << r.overruns << ',' << r.solve_ms << ','
-        << csv_field(j < r.predictor.size() ? r.predictor[j] : "") << '\n';
+        << csv_field(j < r.predictor.size() ? r.predictor[j] : "");
+      // auto's scores (empty where the trial was not learned from or the predictor is not auto).
+      const std::vector<double> none;
+      const auto& s = j < r.axes.size() ? r.axes[j].predictor_scores : none;
+      for (std::size_t c = 0; c < 5; ++c) {
+        t << ',';
+        if (c < s.size()) t << s[c];
+      }
+      t << '\n';
     }
   }
   std::ofstream tr(fs::path(dir) / "traces.csv");
