@@ -29,13 +29,11 @@ LearnOutcome AxisLearner::learn(const Eigen::VectorXd& e_i,
   // G^_i is what the filter ended the trial with (the prior itself if it never updated).
   ArxModel current = estimate ? estimate->model : prior_;
   const int guarded = predictor_.guarded();
-  const bool automatic = cfg_.predictor == PredictorKind::automatic;
   if (estimate) {
-    // u_ is what the plant received (learn_trial sets it): the plans are scored on it if it was
-    // the one planned.
-    std::optional<CandidateTracking::Scores> tracked;
-    if (automatic && signals != nullptr)
-      tracked = tracking_.score(estimate->model, x0_, u_, e_i, signals->valid);
+    const std::optional<CandidateTracking::Scores> tracked =
+        tracking_score(*estimate, e_i, signals);
+    // Without it (the plant did not get the plan: a within-trial correction, a clamp, the
+    // filter), the predictor scores the output; every candidate is scored alike either way.
     predictor_.observe(*estimate, signals, tracked ? &*tracked : nullptr);
   }
   const Eigen::VectorXd u_i = u_;
@@ -51,13 +49,31 @@ LearnOutcome AxisLearner::learn(const Eigen::VectorXd& e_i,
     event += (event.empty() ? "" : "; ") + std::string("current model: ") + why;
   }
   LearnOutcome out = apply(e_i, current, forecast, predictor_.describe());
-  if (automatic && !out.diverged)
+  if (tracks() && !out.diverged) {
+    const auto t0 = std::chrono::steady_clock::now();
     tracking_.plan(scratch_law_, current, predictor_, x0_, u_i, e_i, u_);
-  if (automatic) out.scores = predictor_.scores();
+    out.solve_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  if (cfg_.predictor == PredictorKind::automatic) out.scores = predictor_.scores();
   out.guarded = predictor_.guarded() + current_fallbacks_;
   out.guard_event = event;
   prior_ = next;
   return out;
+}
+
+// auto's candidates are scored by the tracking their plans gave (candidate_tracking.hpp).
+bool AxisLearner::tracks() const {
+  return cfg_.predictor == PredictorKind::automatic;
+}
+
+std::optional<CandidateTracking::Scores> AxisLearner::tracking_score(
+    const TrialEstimate& estimate, const Eigen::VectorXd& e_i, const TrialSignals* signals) const {
+  // u_ is what the plant received (learn_trial sets it); the estimate must pass the model guard.
+  if (!tracks() || signals == nullptr ||
+      !model_problem(estimate.model, nominal_, cfg_.predictor_config.guard()).empty())
+    return std::nullopt;
+  return tracking_.score(estimate.model, u_, e_i, signals->valid);
 }
 
 LearnOutcome AxisLearner::learn_with_models(const Eigen::VectorXd& e_i, const ArxModel& current,

@@ -1,3 +1,4 @@
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -5,27 +6,38 @@
 
 namespace akfilc {
 
+namespace {
+
+Eigen::VectorXd forced_response(ArxModel m, const Eigen::VectorXd& du) {
+  m.gamma = 0.0;
+  return simulate(m, 0.0, du);
+}
+
+}  // namespace
+
 void CandidateTracking::plan(IlcLaw& law, const ArxModel& current, const Predictor& predictor,
                              double x0, const Eigen::VectorXd& u_i, const Eigen::VectorXd& e_i,
                              const Eigen::VectorXd& chosen) {
-  for (int c = 0; c < kCandidates; ++c)
-    plans_[c] = law.update(current, predictor.candidate_forecast(c), x0, u_i, e_i);
+  for (int c = 0; c < kCandidates; ++c) {
+    plans_[c] = c == predictor.choice()
+                    ? chosen
+                    : law.update(current, predictor.candidate_forecast(c), x0, u_i, e_i);
+  }
   chosen_ = chosen;
 }
 
 std::optional<CandidateTracking::Scores> CandidateTracking::score(const ArxModel& estimate,
-                                                                  double x0,
                                                                   const Eigen::VectorXd& applied,
                                                                   const Eigen::VectorXd& e,
                                                                   const std::uint8_t* valid) const {
   if (!planned() || applied.size() != chosen_.size() || e.size() != chosen_.size())
     return std::nullopt;
   // The plant must have received the plan itself (to rounding), or the counterfactual is void.
-  if ((applied - chosen_).norm() > 1e-9 * chosen_.norm()) return std::nullopt;
-  const Eigen::VectorXd base = simulate(estimate, x0, chosen_);
+  if (!((applied - chosen_).norm() <= 1e-9 * chosen_.norm())) return std::nullopt;
   Scores out{};
   for (int c = 0; c < kCandidates; ++c) {
-    const Eigen::VectorXd e_c = e - (simulate(estimate, x0, plans_[c]) - base);
+    // The forced response of the difference alone (zero start, no offset): G^ (u_c - u*).
+    const Eigen::VectorXd e_c = e - forced_response(estimate, plans_[c] - chosen_);
     double sum = 0.0;
     int n = 0;
     for (Eigen::Index k = 0; k < e_c.size(); ++k) {
@@ -33,7 +45,7 @@ std::optional<CandidateTracking::Scores> CandidateTracking::score(const ArxModel
       sum += e_c(k) * e_c(k);
       ++n;
     }
-    if (n == 0) return std::nullopt;
+    if (n == 0 || !std::isfinite(sum)) return std::nullopt;
     out[c] = sum / n;
   }
   return out;

@@ -138,6 +138,8 @@ void CorrectionPlanner::guard(const ErrorStats& error, const CorrectionReport& r
     }
     creep_ = error.norm > last_norm_ ? creep_ + 1 : 0;
     if (creep_ == 0) creep_from_ = error.norm;
+    // Growth the correction reduced is the plant's here too: a sensor's drift grows the error
+    // trial after trial whatever the correction does.
     const bool creeping =
         creep_ >= kCreepTrials && error.norm > cfg_.error_growth * creep_from_ && !helped;
     if (creeping) {
@@ -158,8 +160,11 @@ void CorrectionPlanner::guard(const ErrorStats& error, const CorrectionReport& r
   last_norm_ = error.norm;
   recent_norms_.push_back(error.norm);
   if (recent_norms_.size() > kRecentTrials) recent_norms_.erase(recent_norms_.begin());
-  // Of corrected trials only: trial 0's (u = 0) would set no limit for the next five.
-  if (report.active > 0 && std::isfinite(error.max_abs)) recent_max_.push_back(error.max_abs);
+  // From the first corrected trial on (trial 0's, with u = 0, would set no limit for the next
+  // five), uncorrected trials too (the limit follows the plant), but not a cut trial's (above
+  // the limit by construction).
+  if ((report.active > 0 || !recent_max_.empty()) && !report.cut && std::isfinite(error.max_abs))
+    recent_max_.push_back(error.max_abs);
   if (recent_max_.size() > kRecentTrials) recent_max_.erase(recent_max_.begin());
 }
 

@@ -10,6 +10,7 @@
 
 #include "samples.hpp"
 #include <akfilc/dds/domain.hpp>
+#include <akfilc/estimation/predictor.hpp>
 #include <akfilc/ops/status_service.hpp>
 #include <akfilc/runtime/realtime.hpp>
 
@@ -209,6 +210,7 @@ struct StatusService::Impl {
       m.wt_disabled = a.wt_disabled;
       m.state_saved = r.state_saved;
       m.persist_error = dds::dup(r.persist_error);
+      static_assert(Predictor::kCandidates <= 8, "TrialStatus.predictor_scores holds 8");
       set_seq(m.predictor_scores, a.predictor_scores.data(), a.predictor_scores.size(), true);
       count_written(dds_write(w_status, &m), "a trial status");
       akfilc_dds_TrialStatus_free(&m, DDS_FREE_CONTENTS);

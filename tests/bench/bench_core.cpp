@@ -159,8 +159,8 @@ BENCHMARK_CAPTURE(BM_IlcUpdate, dense, SolverKind::dense)
     ->Complexity(benchmark::oNCubed);
 
 // One between-trial step of one axis with auto (spec 5c, 6 and 10): the predictor's update and
-// scores, the law, and the plans of the four candidates auto did not choose (what its tracking
-// score needs); compare with BM_IlcUpdate, the law alone.
+// scores, the law, and the plans of the candidates auto did not choose (what its tracking score
+// needs); compare with BM_IlcUpdate, the law alone.
 void BM_AxisLearnerAuto(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const ArxModel m = paper_x();

@@ -55,7 +55,7 @@ TEST(CandidateTracking, TheChosenPlanScoresTheMeasuredErrorAndTheOthersTheirCoun
   Planned p;
   const ArxModel next = paper_x(0.000691 * 0.96);  // what the next trial's filter found
   const Eigen::VectorXd e_next = Eigen::VectorXd::LinSpaced(kN, 2e-4, 1e-4);
-  const auto scores = p.tracking.score(next, 0.0, p.chosen, e_next, nullptr);
+  const auto scores = p.tracking.score(next, p.chosen, e_next, nullptr);
   ASSERT_TRUE(scores.has_value());
   EXPECT_DOUBLE_EQ((*scores)[p.predictor.choice()], mean_square(e_next));
   int differ = 0;
@@ -75,11 +75,11 @@ TEST(CandidateTracking, NothingIsScoredWhereThePlantDidNotReceiveThePlan) {
   const Eigen::VectorXd e = Eigen::VectorXd::Constant(kN, 1e-4);
   Eigen::VectorXd corrected = p.chosen;
   corrected(50) += 1e-3 * p.chosen.cwiseAbs().maxCoeff();  // a within-trial correction, a clamp
-  EXPECT_FALSE(p.tracking.score(paper_x(), 0.0, corrected, e, nullptr).has_value());
+  EXPECT_FALSE(p.tracking.score(paper_x(), corrected, e, nullptr).has_value());
   const std::vector<std::uint8_t> none(kN + 1, 0);
-  EXPECT_FALSE(p.tracking.score(paper_x(), 0.0, p.chosen, e, none.data()).has_value());
+  EXPECT_FALSE(p.tracking.score(paper_x(), p.chosen, e, none.data()).has_value());
   CandidateTracking unplanned;
-  EXPECT_FALSE(unplanned.score(paper_x(), 0.0, p.chosen, e, nullptr).has_value());
+  EXPECT_FALSE(unplanned.score(paper_x(), p.chosen, e, nullptr).has_value());
 }
 
 TEST(CandidateTracking, OnlyValidSamplesCount) {
@@ -88,7 +88,7 @@ TEST(CandidateTracking, OnlyValidSamplesCount) {
   e(99) = 1.0;  // y(100) lost: its bridged error must not count
   std::vector<std::uint8_t> valid(kN + 1, 1);
   valid[100] = 0;
-  const auto scores = p.tracking.score(paper_x(), 0.0, p.chosen, e, valid.data());
+  const auto scores = p.tracking.score(paper_x(), p.chosen, e, valid.data());
   ASSERT_TRUE(scores.has_value());
   EXPECT_NEAR((*scores)[p.predictor.choice()], 1e-8, 1e-20);
 }
@@ -98,8 +98,8 @@ TEST(CandidateTracking, StateRoundTripsAndRefusesOtherSizes) {
   const Eigen::VectorXd e = Eigen::VectorXd::Constant(kN, 1e-4);
   CandidateTracking restored;
   restored.import_state(p.tracking.export_state(), kN);
-  EXPECT_EQ(restored.score(paper_x(), 0.0, p.chosen, e, nullptr),
-            p.tracking.score(paper_x(), 0.0, p.chosen, e, nullptr));
+  EXPECT_EQ(restored.score(paper_x(), p.chosen, e, nullptr),
+            p.tracking.score(paper_x(), p.chosen, e, nullptr));
   std::vector<double> short_state = p.tracking.export_state();
   short_state.pop_back();
   EXPECT_THROW(restored.import_state(short_state, kN), std::invalid_argument);

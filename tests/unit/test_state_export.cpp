@@ -58,4 +58,13 @@ TEST(StateExport, ImportRejectsStateOfOtherShape) {
   EXPECT_THROW(a.import_state(state), std::invalid_argument);
   Predictor p(PredictorKind::automatic, s.axes[0].nominal);
   EXPECT_THROW(p.import_state({1.0, 2.0}), std::invalid_argument);
+  // A state written before the candidates' plans were kept still loads.
+  auto older = a.export_state();
+  std::erase_if(older, [](const auto& kv) { return kv.first == "candidate_plans"; });
+  ASSERT_EQ(older.size() + 1, a.export_state().size());
+  EXPECT_NO_THROW(a.import_state(older));
+  auto bad = a.export_state();
+  for (auto& [k, v] : bad)
+    if (k == "candidate_plans") v.assign(7, 0.0);
+  EXPECT_THROW(a.import_state(bad), std::invalid_argument);
 }

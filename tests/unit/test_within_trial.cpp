@@ -225,6 +225,11 @@ TEST(CorrectionPlanner, TheErrorLimitIsOfTheRecentCorrectedTrialsNotOfTheLastLuc
   planner.plan_next({1e-4, 2e-4, 1e-3, 3e-3}, corrected, paper_x(), u);
   planner.plan_next({1e-6, 2e-6, 1e-5, 3e-5}, corrected, paper_x(), u);
   EXPECT_DOUBLE_EQ(planner.plan().error_limit, wt.cut_error * 1e-3);
+  // A cut trial's error is above the limit by construction: it does not raise it.
+  CorrectionReport cut = corrected;
+  cut.cut = true;
+  planner.plan_next({1e-3, 2e-3, 5e-2, 3e-2}, cut, paper_x(), u);
+  EXPECT_DOUBLE_EQ(planner.plan().error_limit, wt.cut_error * 1e-3);
 }
 
 TEST(CorrectionPlanner, ACreepTheCorrectionReducedKeepsTheGain) {

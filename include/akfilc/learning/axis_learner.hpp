@@ -93,6 +93,10 @@ class AxisLearner {
  private:
   LearnOutcome apply(const Eigen::VectorXd& e_i, const ArxModel& current, const Forecast& forecast,
                      const std::string& predictor);
+  bool tracks() const;
+  std::optional<CandidateTracking::Scores> tracking_score(const TrialEstimate& estimate,
+                                                          const Eigen::VectorXd& e_i,
+                                                          const TrialSignals* signals) const;
 
   ArxModel nominal_;
   double x0_;

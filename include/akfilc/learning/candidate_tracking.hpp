@@ -28,13 +28,14 @@ class CandidateTracking {
   static constexpr int kCandidates = Predictor::kCandidates;
   using Scores = std::array<double, kCandidates>;
 
-  /// After the law planned `chosen` from u_i and e_i with `current`: every candidate's plan.
-  /// `law` is a scratch law with the same weights (its buffers are overwritten).
+  /// After the law planned `chosen` from u_i and e_i with `current`: every other candidate's
+  /// plan (the chosen one's is `chosen`). `law` is a scratch law with the same weights.
   void plan(IlcLaw& law, const ArxModel& current, const Predictor& predictor, double x0,
             const Eigen::VectorXd& u_i, const Eigen::VectorXd& e_i, const Eigen::VectorXd& chosen);
   /// After the next trial (e = r - y, k = 1..N; valid indexes y(0..N), nullptr: all valid): the
-  /// scores, or nullopt without plans or where `applied` is not the chosen plan.
-  std::optional<Scores> score(const ArxModel& estimate, double x0, const Eigen::VectorXd& applied,
+  /// scores on that trial's estimate, or nullopt without plans, where `applied` is not the chosen
+  /// plan, or where a score is not finite.
+  std::optional<Scores> score(const ArxModel& estimate, const Eigen::VectorXd& applied,
                               const Eigen::VectorXd& e, const std::uint8_t* valid) const;
   void clear();
   bool planned() const { return chosen_.size() > 0; }

@@ -9,7 +9,8 @@
 //   WithinTrialCorrection  the loop side: O(1) per sample, noexcept, no allocation; its guard
 //                          cuts the correction for the rest of a trial when the one-step
 //                          residual leaves its expected variance, the correction sits at its
-//                          clip (a loop that oscillates), or the error outgrows the last trial's
+//                          clip (a loop that oscillates), or the error outgrows the recent
+//                          trials' (cut_error x the largest of the last five)
 //   CorrectionPlanner      the learner side: halves the gain (below min_gain: off for good) when a
 //                          corrected trial's error grew or crept up trial after trial (and, on
 //                          the trial's model, the correction did not make it smaller: a plant
@@ -47,7 +48,7 @@ struct WithinTrialConfig {
       0.0;                  ///< Hz of the robustness filter where the map check needs it (0: off)
   double map_limit = 0.98;  ///< the largest trial-domain map allowed at planning
   double residual_limit = 25.0;  ///< in-trial guard: smoothed nu^2 / S above this cuts
-  double cut_error = 10.0;    ///< in-trial guard: |e(k)| above this x the last 5 trials' max cuts
+  double cut_error = 10.0;    ///< in-trial guard: |e(k)| above this x the recent 5 trials' max cuts
   double error_growth = 2.0;  ///< between trials: ||e|| above this x the recent median halves g
   double recovery = 1.25;     ///< between trials: g grows by this after a trial at or below the
                               ///< recent median
@@ -143,7 +144,8 @@ class CorrectionPlanner {
   double creep_from_ = 0.0;  ///< ... from this norm
   double last_norm_ = std::numeric_limits<double>::infinity();
   std::vector<double> recent_norms_;  ///< of the last trials, for the growth test
-  std::vector<double> recent_max_;    ///< their largest errors, for the in-trial error limit
+  std::vector<double> recent_max_;    ///< the last trials' largest errors (none cut, from the
+                                      ///< first corrected one on), for the in-trial error limit
   CorrectionPlan plan_;
   CorrectionCounters counters_;
 };

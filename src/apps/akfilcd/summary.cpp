@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "log.hpp"
+#include <akfilc/estimation/predictor.hpp>
 #include <akfilc/persistence/state_file.hpp>
 #include <akfilc/reference/csv_field.hpp>
 #include <akfilc/service/status.hpp>
@@ -158,10 +159,10 @@ void write_csv(const std::string& dir, const daemon::DaemonConfig& cfg,
       t << r.trial << ",akf-ilcd," << csv_field(cfg.axes[j].name) << ',' << r.mae[j] << ','
         << (r.learned ? 1 : 0) << ',' << r.overruns << ',' << r.solve_ms << ','
         << csv_field(j < r.predictor.size() ? r.predictor[j] : "");
-      // auto's scores (empty where the trial was not learned from or the predictor is not auto).
+      // auto's scores (empty where the trial was not learned from, nan where not scored).
       const std::vector<double> none;
       const auto& s = j < r.axes.size() ? r.axes[j].predictor_scores : none;
-      for (std::size_t c = 0; c < 5; ++c) {
+      for (std::size_t c = 0; c < static_cast<std::size_t>(Predictor::kCandidates); ++c) {
         t << ',';
         if (c < s.size()) t << s[c];
       }
