@@ -6,15 +6,6 @@
 
 namespace akfilc {
 
-namespace {
-
-Eigen::VectorXd forced_response(ArxModel m, const Eigen::VectorXd& du) {
-  m.gamma = 0.0;
-  return simulate(m, 0.0, du);
-}
-
-}  // namespace
-
 void CandidateTracking::plan(IlcLaw& law, const ArxModel& current, const Predictor& predictor,
                              double x0, const Eigen::VectorXd& u_i, const Eigen::VectorXd& e_i,
                              const Eigen::VectorXd& chosen) {
@@ -36,8 +27,7 @@ std::optional<CandidateTracking::Scores> CandidateTracking::score(const ArxModel
   if (!((applied - chosen_).norm() <= 1e-9 * chosen_.norm())) return std::nullopt;
   Scores out{};
   for (int c = 0; c < kCandidates; ++c) {
-    // The forced response of the difference alone (zero start, no offset): G^ (u_c - u*).
-    const Eigen::VectorXd e_c = e - forced_response(estimate, plans_[c] - chosen_);
+    const Eigen::VectorXd e_c = e - apply_lifted(estimate, plans_[c] - chosen_);
     double sum = 0.0;
     int n = 0;
     for (Eigen::Index k = 0; k < e_c.size(); ++k) {

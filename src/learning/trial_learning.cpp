@@ -77,8 +77,7 @@ TrialLearning learn_trial(AxisLearner& learner, const TrialRecord& record,
     const Eigen::Index n = N - s;
     if (effect.active > 0 && u_ff.size() == N && e.tail(n).norm() > 0.0) {
       const ArxModel& m = out.outcome.current;
-      const Eigen::VectorXd without =
-          e + simulate(m, learner.x0(), record.applied) - simulate(m, learner.x0(), u_ff);
+      const Eigen::VectorXd without = e + apply_lifted(m, record.applied - u_ff);
       // In the guard's measure (r - y over the valid samples), which e (bridged, maybe the
       // filtered output) only approximates.
       effect.uncorrected_norm = without.tail(n).norm() * judged.norm / e.tail(n).norm();
