@@ -24,6 +24,7 @@ add_library(akfilc_core
   learning/dense_solver.cpp
   learning/ilc_law.cpp
   learning/diagnostics.cpp
+  learning/learning_bandwidth.cpp
   learning/axis_learner.cpp
   learning/missing_samples.cpp
   learning/trial_learning.cpp

@@ -94,6 +94,23 @@ static_assert(sizeof(W) == kWithinTrial.size() * sizeof(double),  // 9 doubles, 
 
 }  // namespace
 
+void read_weights(YamlMap& learning, Weights& out, double nyquist_hz) {
+  out.q = learning.number("q", out.q, Range{0, 1e15, true, false});
+  out.rho = learning.number("rho", out.rho, Range{0, 1e15, true, false});
+  if (learning.has("bandwidth_hz")) {
+    if (learning.has("rho")) learning.fail("bandwidth_hz", "give rho or bandwidth_hz, not both");
+    out.bandwidth_hz = learning.number("bandwidth_hz", out.bandwidth_hz, Range::positive());
+    if (nyquist_hz > 0.0) check_bandwidth(learning, out, 0.5 / nyquist_hz);
+  }
+}
+
+void check_bandwidth(const YamlMap& learning, const Weights& w, double period) {
+  if (w.bandwidth_hz > 0.0 && !(w.bandwidth_hz < 0.5 / period)) {
+    learning.fail("bandwidth_hz", "must be below the Nyquist frequency 1 / (2 period) = " +
+                                      std::to_string(0.5 / period) + " Hz");
+  }
+}
+
 void read_within_trial(YamlMap& block, WithinTrialConfig& out) {
   out.mode = parse_within_trial_mode(block.choice("mode", to_string(out.mode), {"off", "inverse"}));
   read_block(block, out);

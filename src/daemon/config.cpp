@@ -136,6 +136,7 @@ DaemonConfig load_daemon_config(const std::string& path) {
   read_learning(r, c);
   read_axes(r, c);
   read_trial(r, c);
+  if (r.learning) check_bandwidth(*r.learning, c.learning.weights, c.trial.period);
   read_realtime(root, c.realtime);
   read_state_dir(root, c);
   read_logging(root, c.logging);

@@ -45,16 +45,14 @@ struct NoContext {};  // the section's keys are independent of each other
 using LearningField = SectionField<LearningConfig, NoContext>;
 // In reading order (the order of the hash too).
 const LearningField kLearningFields[] = {
-    {"q",
-     [](YamlMap& m, LearningConfig& l, NoContext&) {
-       l.weights.q = m.number("q", l.weights.q, Range{0, 1e15, true, false});
-     },
-     [](Canonical& s, const LearningConfig& l) { s.number("q", l.weights.q); }},
-    {"rho",
-     [](YamlMap& m, LearningConfig& l, NoContext&) {
-       l.weights.rho = m.number("rho", l.weights.rho, Range{0, 1e15, true, false});
-     },
-     [](Canonical& s, const LearningConfig& l) { s.number("rho", l.weights.rho); }},
+    {"q, rho, bandwidth_hz",
+     [](YamlMap& m, LearningConfig& l, NoContext&) { read_weights(m, l.weights, 0.0); },
+     [](Canonical& s, const LearningConfig& l) {
+       s.number("q", l.weights.q);
+       s.number("rho", l.weights.rho);
+       // Hashed only when set, so that the states learned before the key existed still fit.
+       if (l.weights.bandwidth_hz > 0.0) s.number("bandwidth_hz", l.weights.bandwidth_hz);
+     }},
     {"solver",
      [](YamlMap& m, LearningConfig& l, NoContext&) {
        l.solver = parse_solver(m.choice("solver", to_string(l.solver), {"riccati", "dense"}));
@@ -114,15 +112,16 @@ const LearningField kLearningFields[] = {
      }},
 };
 
-static_assert(sizeof(Weights) == 2 * sizeof(double), "Weights changed: update kLearningFields");
+static_assert(sizeof(Weights) == 3 * sizeof(double), "Weights changed: update kLearningFields");
 
 }  // namespace
 
 void read_learning(Reading& r, DaemonConfig& c) {
-  if (auto m = r.root.map("learning")) {
+  r.learning = r.root.map("learning");
+  if (r.learning) {
     NoContext none;
-    for (const LearningField& f : kLearningFields) f.read(*m, c.learning, none);
-    m->finish();
+    for (const LearningField& f : kLearningFields) f.read(*r.learning, c.learning, none);
+    r.learning->finish();
   }
 }
 

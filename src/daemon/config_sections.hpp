@@ -62,6 +62,7 @@ struct Reading {
   std::vector<YamlMap> axis_maps;
   std::vector<int> plant_index;  ///< each axis's index in the scenario, -1 without one
   std::optional<YamlMap> trial;
+  std::optional<YamlMap> learning;  ///< its bandwidth_hz is checked once the period is known
   bool samples_given = false;
 };
 

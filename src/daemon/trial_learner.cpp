@@ -156,6 +156,7 @@ void TrialLearner::learn_axis(std::size_t j, const TrialSlot& done, AxisSlot& ne
     ar.solve_ms = out.solve_seconds * 1e3;
     rep.solve_ms += ar.solve_ms;
     ar.contraction = out.contraction;
+    ar.rho = out.rho;
     for (int p = 0; p < a.filter_end.parameter_count(); ++p) {
       ar.theta.push_back(a.filter_end.raw[static_cast<std::size_t>(p)]);
       ar.theta_std.push_back(a.filter_end.theta_std(p));

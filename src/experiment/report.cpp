@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include <akfilc/experiment/report.hpp>
+#include <akfilc/learning/learning_bandwidth.hpp>
 #include <akfilc/reference/csv_field.hpp>
 
 namespace akfilc {
@@ -75,7 +76,7 @@ void write_trials_csv(const std::string& path, const Scenario& s,
   out << "trial,method,axis,mae,mae_true,rms,max_abs,contraction,monotonic,predictor,"
          "a_hat,b_hat,o_hat,a_true,b_true,o_true,score_hold,score_offset,score_gain,score_all,"
          "score_response,"
-         "guarded,wt_gain,wt_active,wt_backoffs,wt_cuts,wt_filtered\n";
+         "guarded,wt_gain,wt_active,wt_backoffs,wt_cuts,wt_filtered,rho\n";
   for (const auto& run : runs) {
     for (const auto& trial : run.trials) {
       for (const auto& r : trial) {
@@ -86,7 +87,7 @@ void write_trials_csv(const std::string& path, const Scenario& s,
             << ',' << r.o_true;
         for (double v : r.scores) out << ',' << v;
         out << ',' << r.guarded << ',' << r.wt_gain << ',' << r.wt_active << ',' << r.wt_backoffs
-            << ',' << r.wt_cuts << ',' << r.wt_filtered << '\n';
+            << ',' << r.wt_cuts << ',' << r.wt_filtered << ',' << r.rho << '\n';
       }
     }
   }
@@ -144,7 +145,16 @@ std::string summary_table(const Scenario& s, const std::vector<MethodRun>& runs)
   std::ostringstream t;
   const int from = s.steady_from();
   t << "steady-state MAE [m], mean of trials " << from << "-" << s.trials - 1 << " (" << s.name
-    << ", q = " << s.weights.q << ", rho = " << s.weights.rho << ")\n";
+    << ", q = " << s.weights.q;
+  if (s.weights.bandwidth_hz > 0.0) {
+    t << ", learning bandwidth " << s.weights.bandwidth_hz << " Hz: rho";
+    for (const auto& a : s.axes)
+      t << ' ' << a.plant.name << ' '
+        << bandwidth_rho(a.nominal, s.weights.q, s.weights.bandwidth_hz, s.period);
+    t << ")\n";
+  } else {
+    t << ", rho = " << s.weights.rho << ")\n";
+  }
   t << std::left << std::setw(12) << "method";
   for (const auto& a : s.axes) t << std::right << std::setw(12) << a.plant.name;
   t << "\n";

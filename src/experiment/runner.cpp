@@ -177,6 +177,7 @@ void learn(const Scenario& s, Method method, AxisRunner& ax, const Eigen::Vector
       learn_trial(*ax.learner, record, {s.error_source, s.min_update_fraction}, given);
   const LearnOutcome& out = step.outcome;
   rec.contraction = out.contraction;
+  rec.rho = out.diverged ? std::numeric_limits<double>::quiet_NaN() : out.rho;
   rec.monotonic = out.monotonic;
   rec.predictor = out.predictor;
   rec.scores = out.scores;
@@ -216,6 +217,7 @@ AxisTrialRecord record_trial(const Scenario& s, Method method, AxisRunner& ax, s
   rec.o_true = tp.offset;
   rec.plant = tp;
   rec.contraction = std::numeric_limits<double>::quiet_NaN();
+  rec.rho = rec.contraction;
   if (ax.learner) {
     learn(s, method, ax, r, i, b, rec, run);
   } else {

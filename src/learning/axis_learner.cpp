@@ -3,21 +3,33 @@
 #include <stdexcept>
 
 #include <akfilc/learning/axis_learner.hpp>
+#include <akfilc/learning/learning_bandwidth.hpp>
 
 namespace akfilc {
+
+namespace {
+
+/// rho from the learning bandwidth on this axis's nominal model, where one is given.
+LearnerConfig resolved(LearnerConfig c, const ArxModel& nominal) {
+  if (c.weights.bandwidth_hz > 0.0)
+    c.weights.rho = bandwidth_rho(nominal, c.weights.q, c.weights.bandwidth_hz, c.period);
+  return c;
+}
+
+}  // namespace
 
 AxisLearner::AxisLearner(const ArxModel& nominal, double x0, const Eigen::VectorXd& reference,
                          const LearnerConfig& config)
     : nominal_(nominal),
       x0_(x0),
-      cfg_(config),
+      cfg_(resolved(config, nominal)),
       predictor_(config.predictor, nominal, config.predictor_config),
-      law_(config.weights, config.solver),
+      law_(cfg_.weights, config.solver),
       guard_(config.divergence),
       u_(Eigen::VectorXd::Zero(reference.size())),
       prior_(nominal),
-      planner_(config.within_trial, config.weights, config.period),
-      scratch_law_(config.weights, config.solver) {
+      planner_(config.within_trial, cfg_.weights, config.period),
+      scratch_law_(cfg_.weights, config.solver) {
   guard_.set_idle_error(
       (reference - free_response(nominal, x0, static_cast<int>(reference.size()))).norm());
 }
@@ -100,6 +112,7 @@ LearnOutcome AxisLearner::apply(const Eigen::VectorXd& e_i, const ArxModel& curr
   const auto t0 = std::chrono::steady_clock::now();
   u_ = law_.update(current, forecast, x0_, u_, e_i);
   out.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.rho = cfg_.weights.rho;
   out.contraction = contraction_factor(next, cfg_.weights, static_cast<int>(e_i.size()),
                                        cfg_.contraction_iterations);
   return out;

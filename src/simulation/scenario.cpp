@@ -171,8 +171,7 @@ Scenario load_scenario(const std::string& path) {
     t->finish();
   }
   if (auto l = root.map("learning")) {
-    s.weights.q = l->number("q", s.weights.q, Range::positive());
-    s.weights.rho = l->number("rho", s.weights.rho, Range::positive());
+    read_weights(*l, s.weights, 0.5 / s.period);
     s.solver = parse_solver(l->choice("solver", "riccati", {"riccati", "dense"}));
     s.error_source = l->choice("error_source", "measured", {"measured", "filtered"}) == "filtered"
                          ? ErrorSource::filtered

@@ -567,6 +567,20 @@ std::vector<BrokenCase> broken_cases() {
        "trial.on_fault"},
       // the paper's simulated X axis wears 1 % per trial: no gain left at trial 100
       {"trials_beyond_the_simulated_wear", "trial: {trials: 101}\n", "trial.trials"},
+      // learning weights: rho or a learning bandwidth below Nyquist (50 Hz at the default 100 Hz)
+      {"rho_and_bandwidth",
+       "learning: {rho: 1e-3, bandwidth_hz: 10}\n",
+       "learning.bandwidth_hz",
+       {},
+       false,
+       "not both"},
+      {"bandwidth_at_nyquist",
+       "learning: {bandwidth_hz: 50}\n",
+       "learning.bandwidth_hz",
+       {},
+       false,
+       "Nyquist"},
+      {"bandwidth_zero", "learning: {bandwidth_hz: 0}\n", "learning.bandwidth_hz"},
       // dds
       {"dds_domain_negative", "dds: {domain_id: -1}\n", "dds.domain_id"},
       {"dds_domain_too_big", "dds: {domain_id: 233}\n", "dds.domain_id"},
@@ -710,6 +724,7 @@ TEST(LearningHash, IsStableAndChangesWithWhatTheLearnedStateDependsOn) {
   EXPECT_EQ(base, hash_of(kBase));
   EXPECT_NE(base, hash_of(replaced(kBase, "q: 1000", "q: 1001")));
   EXPECT_NE(base, hash_of(replaced(kBase, "q: 1000", "q: 1000, rho: 2e-3")));
+  EXPECT_NE(base, hash_of(replaced(kBase, "q: 1000", "q: 1000, bandwidth_hz: 10")));
   EXPECT_NE(base, hash_of(replaced(kBase, "samples: 200", "samples: 100")));
   EXPECT_NE(base, hash_of(replaced(kBase, "q: 1000", "q: 1000, predictor: hold")));
   EXPECT_NE(base, hash_of(replaced(kBase, "q: 1000", "q: 1000, filter: {alpha: 0.9}")));

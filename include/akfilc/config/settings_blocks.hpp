@@ -13,6 +13,7 @@
 #include <akfilc/estimation/predictor.hpp>
 #include <akfilc/estimation/state_filter.hpp>
 #include <akfilc/learning/diagnostics.hpp>
+#include <akfilc/learning/solver.hpp>
 #include <akfilc/learning/within_trial.hpp>
 
 namespace akfilc {
@@ -68,6 +69,11 @@ inline void read_predictor_settings(YamlMap& block, PredictorConfig& out) {
 inline void read_divergence(YamlMap& block, DivergenceConfig& out) {
   read_block(block, out);
 }
+/// The weights of a `learning` section: q, and rho or bandwidth_hz (not both).
+/// nyquist_hz > 0: bandwidth_hz must be below it (0: checked by check_bandwidth later).
+void read_weights(YamlMap& learning, Weights& out, double nyquist_hz);
+/// Fails on `bandwidth_hz` of `learning` if it is not below the Nyquist frequency 1 / (2 Ts).
+void check_bandwidth(const YamlMap& learning, const Weights& w, double period);
 /// `within_trial`: mode (off, inverse) and the table's numbers.
 void read_within_trial(YamlMap& block, WithinTrialConfig& out);
 

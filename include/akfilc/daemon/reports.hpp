@@ -16,6 +16,7 @@ struct AxisReport {
   std::vector<double> theta;      ///< end-of-trial parameter estimate (empty: not learned)
   std::vector<double> theta_std;  ///< its standard deviations
   double contraction = 0.0;       ///< of the law planned for the next trial
+  double rho = 0.0;               ///< its input-change weight (learning_bandwidth.hpp)
   double solve_ms = 0.0;
   std::uint32_t bad_samples = 0;  ///< missing or rejected
   std::uint32_t saturations = 0;

@@ -48,6 +48,7 @@ struct AxisTrialRecord {
   double rms = 0.0;
   double max_abs = 0.0;
   double contraction = 0.0;  ///< of the update after this trial (NaN: no learning)
+  double rho = 0.0;          ///< the input-change weight of that update (NaN: no learning)
   bool monotonic = true;
   std::string predictor;
   std::array<double, Predictor::kCandidates> scores{};  ///< auto's scores [m] (NaN: none)

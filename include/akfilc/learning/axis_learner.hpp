@@ -39,6 +39,7 @@ struct LearnOutcome {
   bool diverged = false;  ///< the divergence guard fired (learning stops)
   std::string divergence_reason;
   double contraction = 1.0;  ///< ||I - G^_{i+1} L_e||_2
+  double rho = 0.0;          ///< the input-change weight of the law (learning_bandwidth.hpp)
   double solve_seconds = 0.0;
   ArxModel current;  ///< G^_i: the model of the trial just run
   ArxModel next;     ///< G^_{i+1}: the model the next input was planned with
@@ -100,7 +101,7 @@ class AxisLearner {
 
   ArxModel nominal_;
   double x0_;
-  LearnerConfig cfg_;
+  LearnerConfig cfg_;  ///< its weights.rho resolved for this axis (bandwidth_hz)
   Predictor predictor_;
   IlcLaw law_;
   DivergenceGuard guard_;

@@ -26,6 +26,9 @@ std::string to_string(SolverKind kind);
 struct Weights {
   double q = 1000.0;  ///< tracking weight, Q = q I
   double rho = 1e-3;  ///< input-change weight, R = rho I
+  /// > 0: the learner sets rho per axis from this on its nominal model (learning_bandwidth.hpp);
+  /// the solver uses q and rho only.
+  double bandwidth_hz = 0.0;
 };
 
 class Solver {

@@ -8,6 +8,7 @@
 #include <spdlog/pattern_formatter.h>
 #include <spdlog/sinks/stdout_sinks.h>
 
+#include <akfilc/learning/learning_bandwidth.hpp>
 #include <akfilc/service/journal.hpp>
 
 namespace akfilc::apps::akfilcd {
@@ -68,6 +69,13 @@ std::shared_ptr<spdlog::logger> make_logger(const std::string& level) {
 void log_start(const daemon::DaemonConfig& cfg, const std::string& path, const char* version) {
   spdlog::info("akf-ilcd {} on {}: {} axes, N = {}, {} Hz, config {}", version, cfg.machine_id,
                cfg.axes.size(), cfg.trial.samples, 1.0 / cfg.trial.period, path);
+  const Weights& w = cfg.learning.weights;
+  if (w.bandwidth_hz > 0.0) {
+    for (const auto& a : cfg.axes) {
+      spdlog::info("axis {}: q = {}, rho = {:.3g} (learning bandwidth {} Hz)", a.name, w.q,
+                   bandwidth_rho(a.nominal, w.q, w.bandwidth_hz, cfg.trial.period), w.bandwidth_hz);
+    }
+  }
   const daemon::GainLifetime life = daemon::simulated_gain_lifetime(cfg);
   if (cfg.trial.trials == 0 && life.trial >= 0) {
     spdlog::warn(

@@ -152,7 +152,7 @@ void write_csv(const std::string& dir, const daemon::DaemonConfig& cfg,
   fs::create_directories(dir);
   std::ofstream t(fs::path(dir) / "trials.csv");
   t << "trial,method,axis,mae,learned,overruns,solve_ms,predictor,score_hold,score_offset,"
-       "score_gain,score_all,score_response\n"
+       "score_gain,score_all,score_response,rho\n"
     << std::setprecision(10);
   for (const auto& r : reports) {
     for (std::size_t j = 0; j < r.mae.size(); ++j) {
@@ -166,6 +166,8 @@ void write_csv(const std::string& dir, const daemon::DaemonConfig& cfg,
         t << ',';
         if (c < s.size()) t << s[c];
       }
+      t << ',';
+      if (j < r.axes.size() && r.learned) t << r.axes[j].rho;
       t << '\n';
     }
   }
