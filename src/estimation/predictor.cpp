@@ -150,19 +150,29 @@ void Predictor::score(const TrialSignals& s) {
   const Eigen::VectorXd base = prev_y_.tail(N) - simulate(current_, s.x0, prev_u_);
   std::array<double, kCandidates> mse{};
   for (int c = 0; c < kCandidates; ++c) {
-    const Eigen::VectorXd y_hat = base + forecast_response(forecast_of(c), s.x0, s.applied);
-    double sum = 0.0;
+    const Eigen::VectorXd e =
+        s.measured.tail(N) - (base + forecast_response(forecast_of(c), s.x0, s.applied));
     int n = 0;
-    for (Eigen::Index k = 0; k < N; ++k) {
-      if (s.valid != nullptr && s.valid[k + 1] == 0) continue;
-      if (!prev_valid_.empty() && prev_valid_[static_cast<std::size_t>(k + 1)] == 0) continue;
-      const double e = s.measured(k + 1) - y_hat(k);
-      sum += e * e;
-      ++n;
-    }
-    mse[c] = n > 0 ? sum / n : 0.0;
+    const double m =
+        valid_mean_square(e, s.valid, prev_valid_.empty() ? nullptr : prev_valid_.data(), &n);
+    mse[c] = n > 0 ? m : 0.0;  // no sample valid in both trials: every candidate alike
   }
   add_scores(mse);
+}
+
+double valid_mean_square(const Eigen::VectorXd& e, const std::uint8_t* valid,
+                         const std::uint8_t* also_valid, int* count) {
+  double sum = 0.0;
+  int n = 0;
+  for (Eigen::Index k = 0; k < e.size(); ++k) {
+    if ((valid != nullptr && valid[k + 1] == 0) ||
+        (also_valid != nullptr && also_valid[k + 1] == 0))
+      continue;
+    sum += e(k) * e(k);
+    ++n;
+  }
+  if (count != nullptr) *count = n;
+  return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
 }
 
 void Predictor::add_scores(const std::array<double, kCandidates>& mse) {

@@ -27,16 +27,8 @@ std::optional<CandidateTracking::Scores> CandidateTracking::score(const ArxModel
   if (!((applied - chosen_).norm() <= 1e-9 * chosen_.norm())) return std::nullopt;
   Scores out{};
   for (int c = 0; c < kCandidates; ++c) {
-    const Eigen::VectorXd e_c = e - apply_lifted(estimate, plans_[c] - chosen_);
-    double sum = 0.0;
-    int n = 0;
-    for (Eigen::Index k = 0; k < e_c.size(); ++k) {
-      if (valid != nullptr && valid[k + 1] == 0) continue;
-      sum += e_c(k) * e_c(k);
-      ++n;
-    }
-    if (n == 0 || !std::isfinite(sum)) return std::nullopt;
-    out[c] = sum / n;
+    out[c] = valid_mean_square(e - apply_lifted(estimate, plans_[c] - chosen_), valid);
+    if (!std::isfinite(out[c])) return std::nullopt;
   }
   return out;
 }

@@ -1,4 +1,5 @@
-add_executable(akfilc_drive_tests drive_protocol_test.cpp sdo_client_test.cpp commissioning_test.cpp eds_test.cpp
+add_executable(akfilc_drive_tests drive_protocol_test.cpp drive_fault_options_test.cpp
+               sdo_client_test.cpp commissioning_test.cpp eds_test.cpp
   object_dictionary_test.cpp software_limits_test.cpp homing_test.cpp)
 target_link_libraries(akfilc_drive_tests PRIVATE akfilc_drive akfilc_simulation GTest::gtest_main akfilc_warnings)
 target_compile_definitions(akfilc_drive_tests PRIVATE AKFILC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -37,7 +37,8 @@ add_executable(old_loop_stats_writer old_loop_stats_writer.c)
 target_link_libraries(old_loop_stats_writer PRIVATE akfilc_loop_stats_v1_idl CycloneDDS::ddsc)
 target_include_directories(old_loop_stats_writer PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 
-add_executable(akfilc_ops_process_tests ops_process_test.cpp dds_abuse_test.cpp
+add_executable(akfilc_ops_process_tests ops_monitor_process_test.cpp ops_ctl_process_test.cpp
+               dds_abuse_test.cpp dds_flood_test.cpp
                default_dds_test.cpp ops_persist_test.cpp)
 target_link_libraries(akfilc_ops_process_tests PRIVATE akfilc_dds_tools akfilc_persistence
                       nlohmann_json::nlohmann_json GTest::gtest_main akfilc_warnings)

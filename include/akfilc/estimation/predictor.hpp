@@ -74,6 +74,11 @@ struct TrialEstimate {
   Eigen::MatrixXd covariance;  ///< of theta = [a, b, gamma]
 };
 
+/// The mean square of e(k), k = 0..n-1, over the samples whose y(k + 1) is valid in `valid` and in
+/// `also_valid` (nullptr: all valid); NaN when none is. count: how many were.
+double valid_mean_square(const Eigen::VectorXd& e, const std::uint8_t* valid,
+                         const std::uint8_t* also_valid = nullptr, int* count = nullptr);
+
 /// The trial the estimate came from, for auto's output score (where it has no tracking score).
 struct TrialSignals {
   const Eigen::VectorXd& applied;       ///< u(0..N-1), what the plant received
