@@ -182,6 +182,10 @@ Plan build_plan(const SimOptions& o) {
       kCli.usage_error("--sweep: '" + q + "' is not a positive number");
     p.sweep.push_back(v);
   }
+  if (!p.sweep.empty() && p.scenario.weights.bandwidth_hz > 0.0) {
+    kCli.usage_error("--sweep varies q against a fixed rho, but " + o.scenario_path +
+                     " sets learning.bandwidth_hz, which keeps rho / q and so the law the same");
+  }
   if (p.methods.empty()) {
     p.methods = p.sweep.empty() ? akfilc::default_methods()
                                 : std::vector<akfilc::Method>{akfilc::Method::akf_auto};

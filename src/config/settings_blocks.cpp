@@ -1,6 +1,7 @@
 #include <array>
 
 #include <akfilc/config/settings_blocks.hpp>
+#include <akfilc/learning/learning_bandwidth.hpp>
 
 namespace akfilc {
 
@@ -108,6 +109,18 @@ void check_bandwidth(const YamlMap& learning, const Weights& w, double period) {
   if (w.bandwidth_hz > 0.0 && !(w.bandwidth_hz < 0.5 / period)) {
     learning.fail("bandwidth_hz", "must be below the Nyquist frequency 1 / (2 period) = " +
                                       std::to_string(0.5 / period) + " Hz");
+  }
+}
+
+void check_bandwidth_rho(const YamlMap& learning, const Weights& w, double period,
+                         const ArxModel& nominal, const std::string& axis) {
+  if (!(w.bandwidth_hz > 0.0)) return;
+  const double rho = bandwidth_rho(nominal, w.q, w.bandwidth_hz, period);
+  if (!(rho > 0.0 && rho <= 1e15)) {
+    learning.fail("bandwidth_hz",
+                  "gives axis " + axis + " rho = " + std::to_string(rho) +
+                      ", outside (0, 1e15]: its nominal model has no usable gain at " +
+                      std::to_string(w.bandwidth_hz) + " Hz");
   }
 }
 

@@ -136,7 +136,11 @@ DaemonConfig load_daemon_config(const std::string& path) {
   read_learning(r, c);
   read_axes(r, c);
   read_trial(r, c);
-  if (r.learning) check_bandwidth(*r.learning, c.learning.weights, c.trial.period);
+  if (r.learning) {
+    check_bandwidth(*r.learning, c.learning.weights, c.trial.period);
+    for (const auto& a : c.axes)
+      check_bandwidth_rho(*r.learning, c.learning.weights, c.trial.period, a.nominal, a.name);
+  }
   read_realtime(root, c.realtime);
   read_state_dir(root, c);
   read_logging(root, c.logging);

@@ -102,6 +102,7 @@ LearnOutcome AxisLearner::apply(const Eigen::VectorXd& e_i, const ArxModel& curr
   out.current = current;
   out.next = next;
   out.predictor = predictor;
+  out.rho = cfg_.weights.rho;
   out.diverged = guard_.observe(out.error.norm);
   out.monotonic = guard_.monotonic();
   if (out.diverged) {
@@ -112,7 +113,6 @@ LearnOutcome AxisLearner::apply(const Eigen::VectorXd& e_i, const ArxModel& curr
   const auto t0 = std::chrono::steady_clock::now();
   u_ = law_.update(current, forecast, x0_, u_, e_i);
   out.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  out.rho = cfg_.weights.rho;
   out.contraction = contraction_factor(next, cfg_.weights, static_cast<int>(e_i.size()),
                                        cfg_.contraction_iterations);
   return out;

@@ -18,4 +18,14 @@ double bandwidth_rho(const ArxModel& m, double q, double bandwidth_hz, double pe
   return q * std::norm(num / den);
 }
 
+double equivalent_bandwidth(const ArxModel& m, double q, double rho, double period) {
+  constexpr int kPoints = 1000;
+  const double nyquist = 0.5 / period;
+  for (int i = 1; i < kPoints; ++i) {
+    const double f = nyquist * i / kPoints;
+    if (bandwidth_rho(m, q, f, period) <= rho) return f;
+  }
+  return nyquist;
+}
+
 }  // namespace akfilc

@@ -170,7 +170,8 @@ Scenario load_scenario(const std::string& path) {
     s.reference_name = t->string("reference", "paper");
     t->finish();
   }
-  if (auto l = root.map("learning")) {
+  auto learning = root.map("learning");
+  if (auto& l = learning) {
     read_weights(*l, s.weights, 0.5 / s.period);
     s.solver = parse_solver(l->choice("solver", "riccati", {"riccati", "dense"}));
     s.error_source = l->choice("error_source", "measured", {"measured", "filtered"}) == "filtered"
@@ -190,6 +191,9 @@ Scenario load_scenario(const std::string& path) {
   if (axes.empty()) root.fail("axes", "missing (expected a list of at least one axis)");
   for (std::size_t j = 0; j < axes.size(); ++j) {
     s.axes.push_back(read_axis(axes[j], static_cast<int>(j), s.trials, s.within_trial));
+  }
+  for (const auto& a : s.axes) {
+    if (learning) check_bandwidth_rho(*learning, s.weights, s.period, a.nominal, a.plant.name);
   }
   for (std::size_t j = 0; j < s.axes.size(); ++j) {
     for (std::size_t l = 0; l < j; ++l) {

@@ -59,6 +59,8 @@ TEST(LearningBandwidth, RhoIsQTimesTheModelsSquaredGainThere) {
   EXPECT_NEAR(bandwidth_rho(m, 1000.0, 10.0, kPeriod), 1000.0 * gain2, 1e-12 * 1000.0 * gain2);
   // The paper's rho = 1e-3 with q = 1000 is a learning bandwidth of about 11.6 Hz on its X axis.
   EXPECT_NEAR(bandwidth_rho(m, 1000.0, 11.6, kPeriod), 1e-3, 0.02e-3);
+  EXPECT_NEAR(equivalent_bandwidth(m, 1000.0, 1e-3, kPeriod), 11.6, 0.1);
+  EXPECT_DOUBLE_EQ(equivalent_bandwidth(m, 1000.0, 1e-12, kPeriod), 50.0);  // learns everywhere
 }
 
 TEST(LearningBandwidth, HalvesTheErrorThereWhateverTheAxissGainOrOrder) {
@@ -94,9 +96,10 @@ TEST(LearningBandwidth, TheLearnerResolvesRhoOnItsNominalModel) {
   EXPECT_NEAR(out.rho, 0.99e-3, 0.02e-3);
 }
 
-std::string scenario_with(const std::string& learning) {
+std::string scenario_with(const std::string& learning,
+                          const std::string& axes = "  - {name: X}\n  - {name: Y}\n") {
   const std::string path = ::testing::TempDir() + "/bandwidth_scenario.yaml";
-  std::ofstream(path) << "learning: " << learning << "\naxes:\n  - {name: X}\n  - {name: Y}\n";
+  std::ofstream(path) << "learning: " << learning << "\naxes:\n" << axes;
   return path;
 }
 
@@ -110,6 +113,16 @@ TEST(LearningBandwidth, AScenarioGivesRhoOrABandwidthBelowNyquist) {
     } catch (const ConfigError& e) {
       EXPECT_EQ(e.key(), "learning.bandwidth_hz") << e.what();
     }
+  }
+  // An axis of gain 4 at 8 Hz would need rho = 1.6e16 with q = 1e15: named, not clamped.
+  try {
+    (void)load_scenario(
+        scenario_with("{q: 1e15, bandwidth_hz: 8}",
+                      "  - {name: Z, plant: {numerator: [2.0], denominator: [1, -0.5]}}\n"));
+    ADD_FAILURE() << "loaded";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "learning.bandwidth_hz") << e.what();
+    EXPECT_NE(std::string(e.what()).find("axis Z"), std::string::npos) << e.what();
   }
 }
 

@@ -134,6 +134,18 @@ TEST(SimCli, BadCommandLine) {
   EXPECT_NE(mode.output.find("sometimes"), std::string::npos) << mode.output;
 }
 
+TEST(SimCli, ASweepOfQIsRefusedWhereTheLearningBandwidthFixesRhoOverQ) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "akf_cli_sweep_bw";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "s.yaml") << replace(paper_text(), "rho: 1.0e-3", "bandwidth_hz: 10");
+  const Result r = run((dir / "s.yaml").string() + " --out " + (dir / "out").string() +
+                       " --sweep 10,1000 --trials 2");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("bandwidth_hz"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out" / "sweep.csv"));
+}
+
 TEST(SimCli, WithinTrialOverridesTheScenarioForAuto) {
   // akf-auto with --within-trial inverse is akf-auto-wt; with off on a scenario that turns the
   // correction on, it is akf-auto of the scenario without it.

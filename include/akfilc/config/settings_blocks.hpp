@@ -74,6 +74,10 @@ inline void read_divergence(YamlMap& block, DivergenceConfig& out) {
 void read_weights(YamlMap& learning, Weights& out, double nyquist_hz);
 /// Fails on `bandwidth_hz` of `learning` if it is not below the Nyquist frequency 1 / (2 Ts).
 void check_bandwidth(const YamlMap& learning, const Weights& w, double period);
+/// Fails on `bandwidth_hz` if the rho it gives an axis (learning_bandwidth.hpp) is not in
+/// (0, 1e15], as where the nominal model has no gain at that frequency.
+void check_bandwidth_rho(const YamlMap& learning, const Weights& w, double period,
+                         const ArxModel& nominal, const std::string& axis);
 /// `within_trial`: mode (off, inverse) and the table's numbers.
 void read_within_trial(YamlMap& block, WithinTrialConfig& out);
 

@@ -69,11 +69,16 @@ std::shared_ptr<spdlog::logger> make_logger(const std::string& level) {
 void log_start(const daemon::DaemonConfig& cfg, const std::string& path, const char* version) {
   spdlog::info("akf-ilcd {} on {}: {} axes, N = {}, {} Hz, config {}", version, cfg.machine_id,
                cfg.axes.size(), cfg.trial.samples, 1.0 / cfg.trial.period, path);
+  // The law's speed per axis (docs/configuration.md, "Tuning the learning speed").
   const Weights& w = cfg.learning.weights;
-  if (w.bandwidth_hz > 0.0) {
-    for (const auto& a : cfg.axes) {
-      spdlog::info("axis {}: q = {}, rho = {:.3g} (learning bandwidth {} Hz)", a.name, w.q,
-                   bandwidth_rho(a.nominal, w.q, w.bandwidth_hz, cfg.trial.period), w.bandwidth_hz);
+  const double Ts = cfg.trial.period;
+  for (const auto& a : cfg.axes) {
+    if (w.bandwidth_hz > 0.0) {
+      spdlog::info("axis {}: q = {}, rho = {:.3g} from learning.bandwidth_hz = {} Hz", a.name, w.q,
+                   bandwidth_rho(a.nominal, w.q, w.bandwidth_hz, Ts), w.bandwidth_hz);
+    } else {
+      spdlog::info("axis {}: q = {}, rho = {:.3g}: learning bandwidth {:.1f} Hz", a.name, w.q,
+                   w.rho, equivalent_bandwidth(a.nominal, w.q, w.rho, Ts));
     }
   }
   const daemon::GainLifetime life = daemon::simulated_gain_lifetime(cfg);
