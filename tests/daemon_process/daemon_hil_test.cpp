@@ -24,6 +24,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../support/sanitizer.hpp"
 #include "hil_checks.hpp"
 #include "process_harness.hpp"
 #include <akfilc/can/canopen.hpp>
@@ -78,7 +79,11 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
        {"config: dds/loopback.xml", "config: " + test::source_path("config/dds/loopback.xml")},
        // The loop beside the drives on vCPU 0 (as daemon_loss_hil_test.cpp): a VM stall then
        // delays both instead of losing the drives' replies.
-       {"cpu: -1 ", "cpu: 0 "}});
+       {"cpu: -1 ", "cpu: 0 "},
+       // Under a sanitizer in the VM the drive-sim's heartbeats come late when the host is busy
+       // (0.37 s seen): what is judged here is the learning, not the heartbeat supervision.
+       {"heartbeat_timeout: 0.25",
+        "heartbeat_timeout: " + std::to_string(0.25 * test::kTimingScale)}});
   const std::string xml = test::source_path("config/dds/loopback.xml");
   const std::vector<std::string> dds_args = {
       "--domain", std::to_string(kDomain), "--dds-config", xml, "--machine", kMachine};
