@@ -95,13 +95,13 @@ static_assert(sizeof(W) == kWithinTrial.size() * sizeof(double),  // 9 doubles, 
 
 }  // namespace
 
-void read_weights(YamlMap& learning, Weights& out, double nyquist_hz) {
+void read_weights(YamlMap& learning, Weights& out, double period) {
   out.q = learning.number("q", out.q, Range{0, 1e15, true, false});
   out.rho = learning.number("rho", out.rho, Range{0, 1e15, true, false});
   if (learning.has("bandwidth_hz")) {
     if (learning.has("rho")) learning.fail("bandwidth_hz", "give rho or bandwidth_hz, not both");
     out.bandwidth_hz = learning.number("bandwidth_hz", out.bandwidth_hz, Range::positive());
-    if (nyquist_hz > 0.0) check_bandwidth(learning, out, 0.5 / nyquist_hz);
+    if (period > 0.0) check_bandwidth(learning, out, period);
   }
 }
 

@@ -172,7 +172,7 @@ Scenario load_scenario(const std::string& path) {
   }
   auto learning = root.map("learning");
   if (auto& l = learning) {
-    read_weights(*l, s.weights, 0.5 / s.period);
+    read_weights(*l, s.weights, s.period);
     s.solver = parse_solver(l->choice("solver", "riccati", {"riccati", "dense"}));
     s.error_source = l->choice("error_source", "measured", {"measured", "filtered"}) == "filtered"
                          ? ErrorSource::filtered

@@ -70,8 +70,9 @@ inline void read_divergence(YamlMap& block, DivergenceConfig& out) {
   read_block(block, out);
 }
 /// The weights of a `learning` section: q, and rho or bandwidth_hz (not both).
-/// nyquist_hz > 0: bandwidth_hz must be below it (0: checked by check_bandwidth later).
-void read_weights(YamlMap& learning, Weights& out, double nyquist_hz);
+/// period > 0: bandwidth_hz is checked against its Nyquist frequency here (0: by check_bandwidth
+/// once the period is known).
+void read_weights(YamlMap& learning, Weights& out, double period);
 /// Fails on `bandwidth_hz` of `learning` if it is not below the Nyquist frequency 1 / (2 Ts).
 void check_bandwidth(const YamlMap& learning, const Weights& w, double period);
 /// Fails on `bandwidth_hz` if the rho it gives an axis (learning_bandwidth.hpp) is not in
