@@ -17,6 +17,7 @@ add_library(akfilc_core
   estimation/state_filter.cpp
   estimation/predictor.cpp
   estimation/model_guard.cpp
+  estimation/structure_check.cpp
   estimation/predictor_state.cpp
   estimation/axis_estimator.cpp
   estimation/filter_snapshot.cpp

@@ -66,7 +66,7 @@ const std::array<BlockField<D>, 4> kDivergence = {{
 
 using W = WithinTrialConfig;
 // `mode` is a word, read beside the table (read_within_trial).
-const std::array<BlockField<W>, 10> kWithinTrial = {{
+const std::array<BlockField<W>, 11> kWithinTrial = {{
     {"gain", &W::gain, Range{0.0, 1.0, true, false}},
     {"clip", &W::clip, kPositive},
     {"filter_cutoff", &W::filter_cutoff, kNonNegative},
@@ -76,6 +76,7 @@ const std::array<BlockField<W>, 10> kWithinTrial = {{
     {"error_growth", &W::error_growth, kRatio},
     {"recovery", &W::recovery, Range{1.0, 1e308, false, false}},
     {"min_gain", &W::min_gain, Range::open(0, 1)},
+    {"structure_limit", &W::structure_limit, Range{0.0, 2.0, true, false}},
     {"start_sample", &W::start_sample, {}, 0, 10000000},
 }};
 
@@ -90,7 +91,7 @@ static_assert(sizeof(P) == kPredictor.size() * sizeof(double),  // 9 doubles, an
 static_assert(sizeof(D) == kDivergence.size() * sizeof(double),  // a bool, padding, 3 doubles
               "DivergenceConfig: update kDivergence");
 
-static_assert(sizeof(W) == kWithinTrial.size() * sizeof(double),  // 9 doubles, an int, a mode
+static_assert(sizeof(W) == kWithinTrial.size() * sizeof(double),  // 10 doubles, an int, a mode
               "WithinTrialConfig: update kWithinTrial");
 
 }  // namespace

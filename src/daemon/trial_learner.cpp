@@ -1,6 +1,8 @@
 #include "trial_learner.hpp"
 
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <stdexcept>
 
@@ -13,6 +15,23 @@ namespace {
 
 // How often a state that could not be written is tried again while the learner waits.
 constexpr auto kRetryPeriod = std::chrono::seconds(1);
+
+/// What the correction's guard did after a trial, for the log and the report (empty: nothing).
+std::string correction_event(const CorrectionCounters& before, const CorrectionCounters& now,
+                             const CorrectionReport& trial) {
+  if (std::isnan(before.structure_excess) && !std::isnan(now.structure_excess) && now.disabled) {
+    char text[160];
+    std::snprintf(text, sizeof text,
+                  "the data do not fit the model's structure (residual correlation %.2f above "
+                  "the noise's at lag %d): correction off",
+                  now.structure_excess, now.structure_lag);
+    return text;
+  }
+  if (now.backoffs <= before.backoffs) return {};
+  if (trial.cut)
+    return "cut in the trial at sample " + std::to_string(trial.cut_sample) + ": correction off";
+  return std::string("the error grew, gain halved") + (now.disabled ? ": correction off" : "");
+}
 
 LearnerConfig learner_config(const DaemonConfig& c, const AxisConfig& a) {
   LearnerConfig l;
@@ -183,12 +202,7 @@ void TrialLearner::learn_axis(std::size_t j, const TrialSlot& done, AxisSlot& ne
   ar.wt_backoffs = wt.backoffs;
   ar.wt_filtered = wt.filtered;
   ar.wt_disabled = wt.disabled;
-  if (wt.backoffs > before.backoffs) {
-    ar.wt_event = std::string(a.correction.cut ? "cut in the trial at sample " +
-                                                     std::to_string(a.correction.cut_sample)
-                                               : "the error grew") +
-                  ", gain halved" + (wt.disabled ? ": correction off" : "");
-  }
+  ar.wt_event = correction_event(before, wt, a.correction);
   rep.axes.push_back(std::move(ar));
 }
 

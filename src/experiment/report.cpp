@@ -76,7 +76,7 @@ void write_trials_csv(const std::string& path, const Scenario& s,
   out << "trial,method,axis,mae,mae_true,rms,max_abs,contraction,monotonic,predictor,"
          "a_hat,b_hat,o_hat,a_true,b_true,o_true,score_hold,score_offset,score_gain,score_all,"
          "score_response,"
-         "guarded,wt_gain,wt_active,wt_backoffs,wt_cuts,wt_filtered,rho\n";
+         "guarded,wt_gain,wt_active,wt_backoffs,wt_cuts,wt_filtered,rho,wt_structure\n";
   for (const auto& run : runs) {
     for (const auto& trial : run.trials) {
       for (const auto& r : trial) {
@@ -87,7 +87,8 @@ void write_trials_csv(const std::string& path, const Scenario& s,
             << ',' << r.o_true;
         for (double v : r.scores) out << ',' << v;
         out << ',' << r.guarded << ',' << r.wt_gain << ',' << r.wt_active << ',' << r.wt_backoffs
-            << ',' << r.wt_cuts << ',' << r.wt_filtered << ',' << r.rho << '\n';
+            << ',' << r.wt_cuts << ',' << r.wt_filtered << ',' << r.rho << ',' << r.wt_structure
+            << '\n';
       }
     }
   }

@@ -192,6 +192,7 @@ void learn(const Scenario& s, Method method, AxisRunner& ax, const Eigen::Vector
   rec.wt_backoffs = wt.backoffs;
   rec.wt_cuts = wt.cuts;
   rec.wt_filtered = wt.filtered;
+  rec.wt_structure = wt.structure_excess;
   if (out.diverged && !run.diverged) {
     run.diverged = true;
     run.diverged_trial = i;

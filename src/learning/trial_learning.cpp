@@ -71,6 +71,8 @@ TrialLearning learn_trial(AxisLearner& learner, const TrialRecord& record,
     out.outcome = learner.learn(e, estimate, &signals);
   }
   out.learned = true;
+  // The correction's structure check, on open-loop data only.
+  if (effect.active == 0) learner.judge_structure(record.measured, record.applied, record.valid);
   if (!out.outcome.diverged) {
     const int s = std::clamp(learner.planner().start_sample(), 0, static_cast<int>(N) - 1);
     const ErrorStats judged = corrected_window_error(record, s);

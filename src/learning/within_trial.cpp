@@ -4,6 +4,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include <akfilc/estimation/structure_check.hpp>
 #include <akfilc/learning/within_trial.hpp>
 
 namespace akfilc {
@@ -131,24 +132,25 @@ void CorrectionPlanner::guard(const ErrorStats& error, const CorrectionReport& r
     // Growth the correction reduced (on the trial's model) is the plant's, not the correction's.
     const bool helped = report.uncorrected_norm > error.norm;
     const bool grew = error.norm > cfg_.error_growth * median && !helped;
-    if (report.cut) {
-      // The loop fought the plant at this gain: never again above half of it.
-      ++counters_.cuts;
-      ceiling_ = std::min(ceiling_, 0.5 * plan_.gain);
-    }
     creep_ = error.norm > last_norm_ ? creep_ + 1 : 0;
     if (creep_ == 0) creep_from_ = error.norm;
     // Growth the correction reduced is the plant's here too: a sensor's drift grows the error
     // trial after trial whatever the correction does.
     const bool creeping =
         creep_ >= kCreepTrials && error.norm > cfg_.error_growth * creep_from_ && !helped;
-    if (creeping) {
+    if (report.cut) {
+      // The loop fought the plant: the correction is not for this machine, at any gain. Off for
+      // good, until a reset of learning (docs/algorithm.md 9).
+      ++counters_.cuts;
+      ++counters_.backoffs;
+      counters_.disabled = true;
+    } else if (creeping) {
       ++counters_.backoffs;
       gain_ = ceiling_ = 0.5 * plan_.gain;
       creep_ = 0;
       creep_from_ = error.norm;
-      if (counters_.cuts > 0 || gain_ < cfg_.min_gain) counters_.disabled = true;
-    } else if (report.cut || grew) {
+      if (gain_ < cfg_.min_gain) counters_.disabled = true;
+    } else if (grew) {
       gain_ = std::min(0.5 * gain_, ceiling_);
       ++counters_.backoffs;
       if (gain_ < cfg_.min_gain) counters_.disabled = true;
@@ -168,12 +170,25 @@ void CorrectionPlanner::guard(const ErrorStats& error, const CorrectionReport& r
   if (recent_max_.size() > kRecentTrials) recent_max_.erase(recent_max_.begin());
 }
 
+void CorrectionPlanner::judge_structure(const Eigen::VectorXd& y, const Eigen::VectorXd& u,
+                                        const std::uint8_t* valid, int na, int nb) {
+  if (!needs_structure_check()) return;
+  const StructureVerdict v =
+      check_structure(y, u, valid, na, nb, cfg_.start_sample, cfg_.structure_limit);
+  if (!v.checked) return;  // trial 0 (u = 0) or too many lost samples: the next trial is judged
+  counters_.structure_excess = v.excess;
+  counters_.structure_lag = v.lag;
+  if (!v.adequate) counters_.disabled = true;
+}
+
 const CorrectionPlan& CorrectionPlanner::plan_next(const ErrorStats& error,
                                                    const CorrectionReport& report,
                                                    const ArxModel& next, Eigen::VectorXd& u_next) {
   guard(error, report);
   plan_ = {};
-  if (!enabled() || counters_.disabled || next.b[0] == 0.0) return plan_;
+  if (!enabled() || counters_.disabled || std::isnan(counters_.structure_excess) ||
+      next.b[0] == 0.0)
+    return plan_;
   // The largest gain (halving from the guard's) whose trial-domain map stays below the limit,
   // without the robustness filter if it can.
   bool filtered = false;
@@ -225,17 +240,25 @@ std::vector<double> CorrectionPlanner::export_state() const {
   // Norms are never negative: -1 marks where the recent maxima start (absent in older states).
   s.push_back(-1.0);
   s.insert(s.end(), recent_max_.begin(), recent_max_.end());
+  // -2 marks the structure check: judged (0, 1), excess, lag (absent in older states: judged
+  // again on the next uncorrected trial).
+  const bool judged = !std::isnan(counters_.structure_excess);
+  s.insert(s.end(), {-2.0, judged ? 1.0 : 0.0, judged ? counters_.structure_excess : 0.0,
+                     static_cast<double>(counters_.structure_lag)});
   return s;
 }
 
-void CorrectionPlanner::import_state(const std::vector<double>& s) {
+void CorrectionPlanner::import_state(const std::vector<double>& stored) {
   constexpr std::size_t kFixed = 15;
+  // The structure check's tail [-2, judged, excess, lag] (absent in older states).
+  const std::size_t n = stored.size();
+  const bool tail = n >= kFixed + 4 && stored[n - 4] == -2.0;
+  const std::vector<double> s(stored.begin(), stored.end() - (tail ? 4 : 0));
   const auto mark = std::find(s.begin() + std::min(kFixed, s.size()), s.end(), -1.0);
   const auto norms = static_cast<std::size_t>(mark - s.begin()) - std::min(kFixed, s.size());
   const std::size_t maxima = mark == s.end() ? 0 : static_cast<std::size_t>(s.end() - mark - 1);
   if (s.size() < kFixed || norms > kRecentTrials || maxima > kRecentTrials)
-    throw std::invalid_argument("stored within-trial state has " + std::to_string(s.size()) +
-                                " numbers");
+    throw std::invalid_argument("stored within-trial state has " + std::to_string(n) + " numbers");
   const auto inf_if_negative = [](double v) {
     return v < 0.0 ? std::numeric_limits<double>::infinity() : v;
   };
@@ -256,6 +279,12 @@ void CorrectionPlanner::import_state(const std::vector<double>& s) {
   last_norm_ = inf_if_negative(s[14]);
   recent_norms_.assign(s.begin() + kFixed, mark);
   recent_max_.assign(mark == s.end() ? s.end() : mark + 1, s.end());
+  counters_.structure_excess = std::numeric_limits<double>::quiet_NaN();
+  counters_.structure_lag = 0;
+  if (tail && stored[n - 3] != 0.0) {
+    counters_.structure_excess = stored[n - 2];
+    counters_.structure_lag = static_cast<int>(stored[n - 1]);
+  }
 }
 
 // ---- the robustness filter -----------------------------------------------------------------

@@ -14,7 +14,7 @@ endfunction()
 
 akfilc_unit_test(test_plant test_plant.cpp test_reference.cpp)
 akfilc_unit_test(test_lifted test_lifted.cpp test_solvers.cpp)
-akfilc_unit_test(test_estimation test_estimation.cpp test_predictor.cpp)
+akfilc_unit_test(test_estimation test_estimation.cpp test_predictor.cpp test_structure_check.cpp)
 akfilc_unit_test(test_learning test_diagnostics.cpp test_experiment.cpp test_state_export.cpp
                  test_missing_samples.cpp test_trial_learning.cpp test_within_trial.cpp
                  test_candidate_tracking.cpp test_learning_bandwidth.cpp)

@@ -169,16 +169,20 @@ TEST(FilterSnapshot, ResetIsTheFreshlyConstructedFilter) {
 }
 
 TEST(TrialLearning, TheCorrectionsGuardJudgesTheSamplesTheCorrectionActsOn) {
-  // A sensor that drifted 5 cm: in trial 1, y(1..5) start that far off the reference whatever the
+  // A sensor that drifted 5 cm: in trial 2, y(1..5) start that far off the reference whatever the
   // input, and the correction (start_sample 5) acts from y(6) on. The next trial's in-trial error
   // limit is cut_error times the largest error there, not times the start's 5 cm.
   Fixture f;
   LearnerConfig lc;
   lc.within_trial.mode = WithinTrialMode::inverse;
   AxisLearner learner{f.s.axes[0].nominal, f.s.axes[0].plant.x0, f.s.reference.tracked(0), lc};
-  const Trial t0 = run_trial(f.s, learner, f.est, f.plant, 0);
-  learn_trial(learner, {t0.r, t0.y, t0.yf, nullptr, t0.u, t0.end, true}, {});
-  Trial t = run_trial(f.s, learner, f.est, f.plant, 1);
+  // Trials 0 and 1 run uncorrected (trial 1 for the structure check), then trial 2.
+  for (int i = 0; i < 2; ++i) {
+    const Trial t0 = run_trial(f.s, learner, f.est, f.plant, i);
+    learn_trial(learner, {t0.r, t0.y, t0.yf, nullptr, t0.u, t0.end, true}, {});
+  }
+  ASSERT_FALSE(learner.planner().needs_structure_check());
+  Trial t = run_trial(f.s, learner, f.est, f.plant, 2);
   for (int k = 1; k <= 5; ++k) t.y(k) = t.r(k) + 5e-2;
   double later = 0.0;
   for (int k = 6; k <= f.s.samples; ++k) later = std::max(later, std::abs(t.r(k) - t.y(k)));

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "alloc_counter.hpp"
+#include "open_loop_trial.hpp"
 #include <akfilc/experiment/runner.hpp>
 #include <akfilc/learning/within_trial.hpp>
 #include <akfilc/simulation/scenario.hpp>
@@ -44,6 +45,14 @@ ArxModel second_order_x() {  // config/scenarios/second-order.yaml, axis X
 ArxModel paper_x() {
   return ArxModel::from_transfer_function(TransferFunction::first_order(0.000691, 0.9324), 0.0, 1,
                                           1);
+}
+
+/// A planner whose structure check has passed on an uncorrected trial of the paper's X axis.
+CorrectionPlanner judged_planner(const WithinTrialConfig& wt) {
+  CorrectionPlanner p(wt, Weights{}, 0.01);
+  const auto t = test::open_loop_trial(paper_x(), 20.0, 5e-6, 1);
+  p.judge_structure(t.y, t.u, nullptr, 1, 1);
+  return p;
 }
 
 }  // namespace
@@ -166,7 +175,7 @@ TEST(CorrectionPlanner, PlansTheFilterWhereTheMapNeedsItAndBacksOffWhenTheErrorG
   wt.mode = WithinTrialMode::inverse;
   wt.filter_cutoff = 5.0;
   wt.gain = 0.3;  // the map exceeds 1 on second-order X
-  CorrectionPlanner planner(wt, Weights{}, 0.01);
+  CorrectionPlanner planner = judged_planner(wt);
   EXPECT_DOUBLE_EQ(planner.plan().gain, 0.0);  // trial 0: off
   Eigen::VectorXd u = Eigen::VectorXd::Zero(200);
   u(100) = 1.0;  // an impulse: the filter spreads it
@@ -182,12 +191,15 @@ TEST(CorrectionPlanner, PlansTheFilterWhereTheMapNeedsItAndBacksOffWhenTheErrorG
   EXPECT_EQ(planner.counters().backoffs, 1);
   // A trial that did not grow lets it recover, by 1.25.
   EXPECT_DOUBLE_EQ(planner.plan_next(e, {}, second_order_x(), u).gain, 0.1875);
-  // A cut by the in-trial guard halves it too; below min_gain it is off for good.
+  // A trial the in-trial guard cut turns it off for good.
   CorrectionReport cut;
   cut.cut = true;
-  for (int i = 0; i < 5; ++i) planner.plan_next(e, cut, second_order_x(), u);
+  cut.active = 20;
+  planner.plan_next(e, cut, second_order_x(), u);
   EXPECT_TRUE(planner.counters().disabled);
+  EXPECT_EQ(planner.counters().cuts, 1);
   EXPECT_DOUBLE_EQ(planner.plan().gain, 0.0);
+  EXPECT_DOUBLE_EQ(planner.plan_next(e, {}, second_order_x(), u).gain, 0.0);
 }
 
 TEST(CorrectionPlanner, GrowthTheCorrectionReducedIsThePlantsAndKeepsTheGain) {
@@ -195,7 +207,7 @@ TEST(CorrectionPlanner, GrowthTheCorrectionReducedIsThePlantsAndKeepsTheGain) {
   // have been 4x without the correction. The gain stays; growth it did not reduce halves it.
   WithinTrialConfig wt;
   wt.mode = WithinTrialMode::inverse;
-  CorrectionPlanner planner(wt, Weights{}, 0.01);
+  CorrectionPlanner planner = judged_planner(wt);
   Eigen::VectorXd u = Eigen::VectorXd::Zero(200);
   const ErrorStats e{1e-3, 1e-3, 2e-3, 1e-2};
   const ErrorStats worse{3e-3, 3e-3, 6e-3, 3e-2};
@@ -216,7 +228,7 @@ TEST(CorrectionPlanner, GrowthTheCorrectionReducedIsThePlantsAndKeepsTheGain) {
 TEST(CorrectionPlanner, TheErrorLimitIsOfTheRecentCorrectedTrialsNotOfTheLastLuckyOne) {
   WithinTrialConfig wt;
   wt.mode = WithinTrialMode::inverse;
-  CorrectionPlanner planner(wt, Weights{}, 0.01);
+  CorrectionPlanner planner = judged_planner(wt);
   Eigen::VectorXd u = Eigen::VectorXd::Zero(200);
   CorrectionReport corrected;
   corrected.active = 190;
@@ -224,11 +236,6 @@ TEST(CorrectionPlanner, TheErrorLimitIsOfTheRecentCorrectedTrialsNotOfTheLastLuc
   EXPECT_EQ(planner.plan().error_limit, std::numeric_limits<double>::infinity());
   planner.plan_next({1e-4, 2e-4, 1e-3, 3e-3}, corrected, paper_x(), u);
   planner.plan_next({1e-6, 2e-6, 1e-5, 3e-5}, corrected, paper_x(), u);
-  EXPECT_DOUBLE_EQ(planner.plan().error_limit, wt.cut_error * 1e-3);
-  // A cut trial's error is above the limit by construction: it does not raise it.
-  CorrectionReport cut = corrected;
-  cut.cut = true;
-  planner.plan_next({1e-3, 2e-3, 5e-2, 3e-2}, cut, paper_x(), u);
   EXPECT_DOUBLE_EQ(planner.plan().error_limit, wt.cut_error * 1e-3);
 }
 
@@ -238,8 +245,8 @@ TEST(CorrectionPlanner, ACreepTheCorrectionReducedKeepsTheGain) {
   // where nothing says so (an unmodelled delay), the creep halves it.
   WithinTrialConfig wt;
   wt.mode = WithinTrialMode::inverse;
-  CorrectionPlanner followed(wt, Weights{}, 0.01);
-  CorrectionPlanner unknown(wt, Weights{}, 0.01);
+  CorrectionPlanner followed = judged_planner(wt);
+  CorrectionPlanner unknown = judged_planner(wt);
   Eigen::VectorXd u = Eigen::VectorXd::Zero(200);
   CorrectionReport helped;
   helped.active = 190;
@@ -264,7 +271,7 @@ TEST(CorrectionPlanner, WithoutTheFilterAMapAboveTheLimitAtEveryGainTurnsTheCorr
   WithinTrialConfig wt;
   wt.mode = WithinTrialMode::inverse;
   wt.gain = 0.3;
-  CorrectionPlanner planner(wt, Weights{}, 0.01);
+  CorrectionPlanner planner = judged_planner(wt);
   Eigen::VectorXd u = Eigen::VectorXd::Zero(200);
   u(100) = 1.0;
   const CorrectionPlan& p = planner.plan_next({1e-3, 1e-3, 2e-3, 1e-2}, {}, second_order_x(), u);
@@ -277,7 +284,7 @@ TEST(CorrectionPlanner, WithoutTheFilterAMapAboveTheLimitAtEveryGainTurnsTheCorr
 TEST(CorrectionPlanner, StateRoundTrips) {
   WithinTrialConfig wt;
   wt.mode = WithinTrialMode::inverse;
-  CorrectionPlanner a(wt, Weights{}, 0.01);
+  CorrectionPlanner a = judged_planner(wt);
   Eigen::VectorXd u = Eigen::VectorXd::Ones(20);
   a.plan_next({1e-3, 1e-3, 2e-3, 1e-2}, {}, second_order_x(), u);
   a.plan_next({3e-3, 3e-3, 6e-3, 3e-2}, {}, second_order_x(), u);
@@ -297,8 +304,41 @@ TEST(CorrectionPlanner, StateRoundTrips) {
   std::vector<double> older = a.export_state();
   older.erase(std::find(older.begin() + 15, older.end(), -1.0), older.end());
   EXPECT_NO_THROW(b.import_state(older));
-  EXPECT_DOUBLE_EQ(b.plan_next({1e-3, 1e-3, 1e-3, 1e-2}, corrected, paper_x(), u).error_limit,
-                   wt.cut_error * 1e-3);
+  EXPECT_TRUE(b.needs_structure_check());  // a state from before the check: judged again
+  b.import_state(a.export_state());
+  EXPECT_FALSE(b.needs_structure_check());
+  EXPECT_DOUBLE_EQ(b.counters().structure_excess, a.counters().structure_excess);
+  EXPECT_EQ(b.counters().structure_lag, a.counters().structure_lag);
+}
+
+TEST(CorrectionPlanner, RunsNothingUntilAnUncorrectedTrialFitsTheModelAndNeverAfterOneThatDoesNot) {
+  WithinTrialConfig wt;
+  wt.mode = WithinTrialMode::inverse;
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(200);
+  const ErrorStats e{1e-3, 1e-3, 2e-3, 1e-2};
+  CorrectionPlanner fits(wt, Weights{}, 0.01);
+  CorrectionPlanner delayed(wt, Weights{}, 0.01);
+  EXPECT_DOUBLE_EQ(fits.plan_next(e, {}, paper_x(), u).gain, 0.0);  // not judged yet
+  // Trial 0 (u = 0) cannot be judged; trial 1 can.
+  const auto t0 = test::open_loop_trial(paper_x(), 0.0, 5e-6, 1);
+  fits.judge_structure(t0.y, t0.u, nullptr, 1, 1);
+  EXPECT_TRUE(fits.needs_structure_check());
+  const auto t1 = test::open_loop_trial(paper_x(), 20.0, 5e-6, 2);
+  fits.judge_structure(t1.y, t1.u, nullptr, 1, 1);
+  EXPECT_FALSE(fits.needs_structure_check());
+  EXPECT_LT(fits.counters().structure_excess, wt.structure_limit);
+  EXPECT_DOUBLE_EQ(fits.plan_next(e, {}, paper_x(), u).gain, 0.6);
+  // The same axis with a one-sample delay in its drive: off for good, and why is counted.
+  const auto late = test::open_loop_trial(paper_x(), 20.0, 5e-6, 2, {1, 0.0});
+  delayed.judge_structure(late.y, late.u, nullptr, 1, 1);
+  EXPECT_TRUE(delayed.counters().disabled);
+  EXPECT_GT(delayed.counters().structure_excess, wt.structure_limit);
+  for (int i = 0; i < 5; ++i) EXPECT_DOUBLE_EQ(delayed.plan_next(e, {}, paper_x(), u).gain, 0.0);
+  // A limit the operator raised accepts it.
+  wt.structure_limit = 2.0;
+  CorrectionPlanner accepting(wt, Weights{}, 0.01);
+  accepting.judge_structure(late.y, late.u, nullptr, 1, 1);
+  EXPECT_DOUBLE_EQ(accepting.plan_next(e, {}, paper_x(), u).gain, 0.6);
 }
 
 TEST(WithinTrialExperiment, TheCorrectionBeatsAutoOnThePaperScenario) {
@@ -331,17 +371,31 @@ TEST(ZeroPhaseLowpass, KeepsAConstantAndHasNoLag) {
   EXPECT_NEAR(bump(45), bump(55), 1e-12);
 }
 
-TEST(WithinTrialGuard, BacksOffOnAPlantBuiltToDivergeAndTheUnguardedCorrectionDiverges) {
+TEST(WithinTrialGuard, TheStructureCheckKeepsItOffWhereItWouldDivergeAndTheGuardBacksOffBehind) {
   // config/scenarios/within-trial/delay.yaml: a one-sample input delay no model has. The one-step
   // inverse then fights the plant inside the trial and, learned from, grows 1.15-1.2x per trial.
   Scenario s =
       load_scenario(std::string(AKFILC_SOURCE_DIR) + "/config/scenarios/within-trial/delay.yaml");
   s.trials = 40;
   const MethodRun plain = run_method(s, Method::akf_auto);
-  const MethodRun guarded = run_method(s, Method::akf_auto_wt);
+  const MethodRun checked = run_method(s, Method::akf_auto_wt);
   ASSERT_FALSE(plain.diverged);
+  // Trial 1's data do not fit the first-order model: the correction never runs, and every trial
+  // is the uncorrected run's.
+  for (std::size_t i = 0; i < plain.trials.size(); ++i) {
+    for (std::size_t axis = 0; axis < 2; ++axis) {
+      EXPECT_DOUBLE_EQ(checked.trials[i][axis].mae, plain.trials[i][axis].mae) << "trial " << i;
+      EXPECT_DOUBLE_EQ(checked.trials[i][axis].wt_gain, 0.0);
+      if (i > 0) {
+        EXPECT_GT(checked.trials[i][axis].wt_structure, s.axes[axis].within_trial.structure_limit);
+      }
+    }
+  }
+  // With the check told to accept any structure, the guard behind it backs off: the correction
+  // costs at most a quarter of the uncorrected error.
+  for (auto& a : s.axes) a.within_trial.structure_limit = 2.0;
+  const MethodRun guarded = run_method(s, Method::akf_auto_wt);
   EXPECT_FALSE(guarded.diverged) << guarded.diverged_reason;
-  // Guarded, the correction costs at most a quarter of the uncorrected error.
   for (int axis = 0; axis < 2; ++axis) {
     EXPECT_LT(guarded.steady_mae(axis, 25), 1.25 * plain.steady_mae(axis, 25)) << "axis " << axis;
     EXPECT_GT(guarded.trials.back()[static_cast<std::size_t>(axis)].wt_backoffs, 0);
@@ -351,6 +405,7 @@ TEST(WithinTrialGuard, BacksOffOnAPlantBuiltToDivergeAndTheUnguardedCorrectionDi
   for (auto& a : s.axes) {
     a.within_trial.residual_limit = a.within_trial.cut_error = 1e300;
     a.within_trial.error_growth = 1e300;
+    a.within_trial.clip = 1e9;  // never at its clip: the in-trial guard's last test
   }
   const MethodRun unguarded = run_method(s, Method::akf_auto_wt);
   EXPECT_TRUE(unguarded.diverged || unguarded.steady_mae(0, 25) > 3.0 * plain.steady_mae(0, 25))

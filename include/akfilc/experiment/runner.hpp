@@ -14,6 +14,7 @@
 
 #include <array>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -59,11 +60,13 @@ struct AxisTrialRecord {
   double a_true = 0.0;  ///< the plant of this trial
   double b_true = 0.0;
   double o_true = 0.0;
-  double wt_gain = 0.0;       ///< the within-trial correction's gain in this trial (0: off)
-  int wt_active = 0;          ///< samples it corrected
-  int wt_backoffs = 0;        ///< its guard's interventions so far: gain halved, ...
-  int wt_cuts = 0;            ///< ... in-trial cuts, ...
-  int wt_filtered = 0;        ///< ... and trials planned with the robustness filter
+  double wt_gain = 0.0;  ///< the within-trial correction's gain in this trial (0: off)
+  int wt_active = 0;     ///< samples it corrected
+  int wt_backoffs = 0;   ///< its guard's interventions so far: gain halved, ...
+  int wt_cuts = 0;       ///< ... in-trial cuts, ...
+  int wt_filtered = 0;   ///< ... and trials planned with the robustness filter
+  /// Its structure check's residual correlation excess (NaN: not judged yet, or no correction).
+  double wt_structure = std::numeric_limits<double>::quiet_NaN();
   ArxModel next;              ///< every coefficient of the model the next input was planned with
   AxisTrialParameters plant;  ///< every coefficient of this trial's plant
 };

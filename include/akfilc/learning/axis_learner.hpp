@@ -4,6 +4,7 @@
 // learning thread calls after each trial; the offline experiment calls the same object.
 
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <utility>
@@ -88,6 +89,11 @@ class AxisLearner {
   const CorrectionPlan& plan_correction(const ErrorStats& error, const CorrectionReport& report,
                                         const ArxModel& next) {
     return planner_.plan_next(error, report, next, u_);
+  }
+  /// An uncorrected trial's data for the correction's structure check, on the model's orders.
+  void judge_structure(const Eigen::VectorXd& y, const Eigen::VectorXd& applied,
+                       const std::uint8_t* valid) {
+    planner_.judge_structure(y, applied, valid, nominal_.na, nominal_.nb);
   }
   const CorrectionPlanner& planner() const { return planner_; }
 

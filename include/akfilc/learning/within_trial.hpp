@@ -11,17 +11,20 @@
 //                          residual leaves its expected variance, the correction sits at its
 //                          clip (a loop that oscillates), or the error outgrows the recent
 //                          trials' (cut_error x the largest of the last five)
-//   CorrectionPlanner      the learner side: halves the gain (below min_gain: off for good) when a
-//                          corrected trial's error grew or crept up trial after trial (and, on
-//                          the trial's model, the correction did not make it smaller: a plant
-//                          that moved is no reason) or was cut (a cut also caps the gain at
-//                          half of what was cut; so does a creep, which after a cut turns it
-//                          off), lets it recover otherwise, judging y(start + 1..N), checks the
-//                          trial-domain map (spec section 9) |Q(w)| rho/(rho + q|G(w)|^2) |F(w)| <
-//                          map_limit on the planned model, choosing the gain and the zero-phase
-//                          robustness filter Q
+//   CorrectionPlanner      the learner side: runs nothing until an uncorrected trial's data
+//                          fit the model's structure (structure_check.hpp: a delay, lag or
+//                          resonance the model lacks keeps the correction off for good); turns
+//                          it off for good after a trial the loop side cut; halves the gain
+//                          (below min_gain: off for good) when a corrected trial's error grew
+//                          or crept up trial after trial (and, on the trial's model, the
+//                          correction did not make it smaller: a plant that moved is no reason;
+//                          a creep also caps the gain), lets it recover otherwise, judging
+//                          y(start + 1..N); checks the trial-domain map (spec section 9)
+//                          |Q(w)| rho/(rho + q|G(w)|^2) |F(w)| < map_limit on the planned
+//                          model, choosing the gain and the zero-phase robustness filter Q
 //   zero_phase_lowpass     the robustness filter on the whole next input (forward-backward)
 
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -53,7 +56,8 @@ struct WithinTrialConfig {
   double recovery = 1.25;     ///< between trials: g grows by this after a trial at or below the
                               ///< recent median
   double min_gain = 0.05;     ///< the guard turns the correction off below this gain
-  int start_sample = 5;       ///< no correction for k < start_sample
+  double structure_limit = 0.3;  ///< the structure check's largest residual correlation excess
+  int start_sample = 5;          ///< no correction for k < start_sample
   WithinTrialMode mode = WithinTrialMode::off;
 };
 
@@ -104,11 +108,14 @@ class WithinTrialCorrection {
 
 /// The guard's and the check's counters, for the trial report.
 struct CorrectionCounters {
-  int backoffs = 0;        ///< gain halved after a trial whose error grew, or a cut
+  int backoffs = 0;        ///< gain halved after a trial whose error grew, or off after a cut
   int cuts = 0;            ///< trials the in-trial guard cut
   int map_reductions = 0;  ///< trials planned with a gain below the guard's for the map check
   int filtered = 0;        ///< trials planned with the robustness filter
   bool disabled = false;   ///< the guard turned the correction off for good
+  /// The structure check (NaN: not yet judged); above structure_limit it set disabled.
+  double structure_excess = std::numeric_limits<double>::quiet_NaN();
+  int structure_lag = 0;  ///< where the excess was largest
 };
 
 /// The learner side (one per axis, persistent across trials).
@@ -126,6 +133,12 @@ class CorrectionPlanner {
   /// The largest |Q(w)| rho/(rho + q|G(w)|^2) |F(w)| over w in (0, pi] (filtered: with Q).
   double map_peak(const ArxModel& model, double gain, bool filtered) const;
   bool enabled() const { return cfg_.mode == WithinTrialMode::inverse; }
+  /// True until an uncorrected, excited trial has been judged by the structure check.
+  bool needs_structure_check() const { return enabled() && std::isnan(counters_.structure_excess); }
+  /// Judges one uncorrected trial (y(0..N), the applied u(0..N-1)) with the model's orders; the
+  /// correction runs only after data that fit, and never after data that do not.
+  void judge_structure(const Eigen::VectorXd& y, const Eigen::VectorXd& u,
+                       const std::uint8_t* valid, int na, int nb);
   /// The first sample the correction acts on: the guard judges the error from y(start + 1) on.
   int start_sample() const { return cfg_.start_sample; }
 
@@ -139,7 +152,7 @@ class CorrectionPlanner {
   Weights weights_;
   double pole_;              ///< of the robustness filter's first-order section, exp(-2 pi fc Ts)
   double gain_;              ///< the guard's gain (the map check may plan less)
-  double ceiling_;           ///< what it may recover to: half the gain of the last in-trial cut
+  double ceiling_;           ///< what it may recover to: half the gain of the last creep
   int creep_ = 0;            ///< corrected trials in a row whose error grew ...
   double creep_from_ = 0.0;  ///< ... from this norm
   double last_norm_ = std::numeric_limits<double>::infinity();
