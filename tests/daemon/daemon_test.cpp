@@ -2,6 +2,9 @@
 // the offline experiment, no allocation or lock in the loop, stop and resume bit for bit, and
 // the safety cases injected through the simulated drives.
 #include <cmath>
+#include <fstream>
+#include <iterator>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -72,6 +75,32 @@ TEST(Daemon, WithinTrialCorrectionConvergesAsTheOfflineExperiment) {
     EXPECT_LT(daemon_mae, 0.6 * plain.steady_mae(static_cast<int>(j), 20)) << "axis " << j;
     EXPECT_DOUBLE_EQ(reports.front().axes[j].wt_gain, 0.0);  // off in trial 0
     EXPECT_GT(reports.back().axes[j].wt_active, 150);
+  }
+}
+
+TEST(Daemon, TheStructureCheckKeepsTheCorrectionOffOnDrivesWithADelayAndSaysWhy) {
+  // The drives apply each command one sample late (as config/scenarios/within-trial/delay.yaml);
+  // the controller's models are the paper's first-order ones. Trial 1 runs uncorrected, its data
+  // do not fit, and the correction never runs; the report and the log say why.
+  auto cfg = test::fast_config(test::fresh_dir("d_wt_delay"), 6);
+  cfg.learning.within_trial.mode = WithinTrialMode::inverse;
+  for (auto& ax : cfg.axes) ax.within_trial = cfg.learning.within_trial;
+  for (auto& d : cfg.bus.simulation.axes) d.plant.delay = 1;
+  test::Harness h(cfg, nullptr);
+  const auto reports = h.run();
+  ASSERT_EQ(reports.size(), 6U) << daemon::to_string(h.ctl().fault_reason());
+  for (std::size_t j = 0; j < 2; ++j) {
+    EXPECT_FALSE(reports[0].axes[j].wt_disabled);  // trial 0 (u = 0) cannot be judged
+    EXPECT_NE(reports[1].axes[j].wt_event.find("do not fit the model's structure"),
+              std::string::npos)
+        << reports[1].axes[j].wt_event;
+    for (const auto& r : reports) {
+      EXPECT_DOUBLE_EQ(r.axes[j].wt_gain, 0.0) << "trial " << r.trial;
+      EXPECT_EQ(r.axes[j].wt_active, 0) << "trial " << r.trial;
+      if (r.trial >= 1) {
+        EXPECT_TRUE(r.axes[j].wt_disabled) << "trial " << r.trial;
+      }
+    }
   }
 }
 
