@@ -321,6 +321,14 @@ TEST(WithinTrialConfig, AnAxisBlockOverridesTheLearningSection) {
   EXPECT_THROW(load_daemon_config(dir.write(
                    "c.yaml", replaced(kBase, "q: 1000", "q: 1000, within_trial: {mode: pid}"))),
                ConfigError);
+  // The structure check's limit: (0, 2], 2 accepting any data.
+  EXPECT_THROW(load_daemon_config(dir.write("d.yaml", replaced(kBase, "q: 1000",
+                                                               "q: 1000, within_trial: "
+                                                               "{structure_limit: 0}"))),
+               ConfigError);
+  const DaemonConfig e = load_daemon_config(dir.write(
+      "e.yaml", replaced(kBase, "q: 1000", "q: 1000, within_trial: {structure_limit: 2}")));
+  EXPECT_DOUBLE_EQ(e.axes[0].within_trial.structure_limit, 2.0);
 }
 
 TEST(LearningHash, ChangesWithTheAxisOrder) {

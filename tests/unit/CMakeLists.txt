@@ -17,6 +17,7 @@ akfilc_unit_test(test_lifted test_lifted.cpp test_solvers.cpp)
 akfilc_unit_test(test_estimation test_estimation.cpp test_predictor.cpp test_structure_check.cpp)
 akfilc_unit_test(test_learning test_diagnostics.cpp test_experiment.cpp test_state_export.cpp
                  test_missing_samples.cpp test_trial_learning.cpp test_within_trial.cpp
+                 test_within_trial_experiment.cpp
                  test_candidate_tracking.cpp test_learning_bandwidth.cpp)
 akfilc_unit_test(test_sim_cli test_sim_cli.cpp)
 add_dependencies(test_sim_cli akf-ilc-sim)
