@@ -66,6 +66,7 @@ StructureVerdict check_structure(const Eigen::VectorXd& y, const Eigen::VectorXd
   Eigen::VectorXd e = target - phi * theta;
   e.array() -= e.mean();
   const double v0 = e.squaredNorm();
+  if (!std::isfinite(v0)) return v;  // a value no sensor gives: judged on another trial
   v.checked = true;
   v.samples = static_cast<int>(n);
   // An exact fit (a noise-free plant of the model's structure) is adequate.

@@ -1,6 +1,7 @@
 // The structure check (estimation/structure_check.hpp): data of the model's structure pass with
 // their sensor noise, whatever its order; a delay, an actuator lag or a resonance the model lacks
 // fail it; and it declines to judge a trial it cannot.
+#include <limits>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -73,6 +74,10 @@ TEST(StructureCheck, DeclinesATrialItCannotJudge) {
   std::vector<std::uint8_t> valid(201, 0);
   for (int k = 0; k < 40; ++k) valid[static_cast<std::size_t>(k)] = 1;
   EXPECT_FALSE(check_structure(t.y, t.u, valid.data(), 1, 1, 5, kLimit).checked);
+  // A value no sensor gives, not marked lost: not judged (rather than passed).
+  auto broken = t;
+  broken.y(120) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(check_structure(broken.y, broken.u, nullptr, 1, 1, 5, kLimit).checked);
   // Sizes that do not match.
   EXPECT_FALSE(check_structure(t.y.head(100), t.u, nullptr, 1, 1, 5, kLimit).checked);
   // A few lost samples are left out, and the lag is still found.

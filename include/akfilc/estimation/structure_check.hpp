@@ -22,7 +22,7 @@
 namespace akfilc {
 
 struct StructureVerdict {
-  bool checked = false;  ///< false: too few valid, excited samples to judge
+  bool checked = false;  ///< false: too few valid, excited, finite samples to judge
   bool adequate = true;
   double excess = 0.0;  ///< the largest rho_l - max(0, rho_l^MA)
   int lag = 0;          ///< where
