@@ -18,8 +18,8 @@ constexpr auto kRetryPeriod = std::chrono::seconds(1);
 
 /// What the correction's guard did after a trial, for the log and the report (empty: nothing).
 std::string correction_event(const CorrectionCounters& before, const CorrectionCounters& now,
-                             const CorrectionReport& trial) {
-  if (std::isnan(before.structure_excess) && !std::isnan(now.structure_excess) && now.disabled) {
+                             const CorrectionReport& trial, double structure_limit) {
+  if (std::isnan(before.structure_excess) && now.structure_excess > structure_limit) {
     char text[160];
     std::snprintf(text, sizeof text,
                   "the data do not fit the model's structure (residual correlation %.2f above "
@@ -202,7 +202,8 @@ void TrialLearner::learn_axis(std::size_t j, const TrialSlot& done, AxisSlot& ne
   ar.wt_backoffs = wt.backoffs;
   ar.wt_filtered = wt.filtered;
   ar.wt_disabled = wt.disabled;
-  ar.wt_event = correction_event(before, wt, a.correction);
+  ar.wt_event =
+      correction_event(before, wt, a.correction, learner_config_[j].within_trial.structure_limit);
   rep.axes.push_back(std::move(ar));
 }
 

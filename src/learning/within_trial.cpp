@@ -281,7 +281,9 @@ void CorrectionPlanner::import_state(const std::vector<double>& stored) {
   recent_max_.assign(mark == s.end() ? s.end() : mark + 1, s.end());
   counters_.structure_excess = std::numeric_limits<double>::quiet_NaN();
   counters_.structure_lag = 0;
-  if (tail && stored[n - 3] != 0.0) {
+  // A verdict whose numbers are not what export_state writes counts as none: judged again.
+  if (tail && stored[n - 3] != 0.0 && std::isfinite(stored[n - 2]) && stored[n - 1] >= 0.0 &&
+      stored[n - 1] <= 100.0) {
     counters_.structure_excess = stored[n - 2];
     counters_.structure_lag = static_cast<int>(stored[n - 1]);
   }

@@ -305,6 +305,16 @@ TEST(CorrectionPlanner, StateRoundTrips) {
   older.erase(std::find(older.begin() + 15, older.end(), -1.0), older.end());
   EXPECT_NO_THROW(b.import_state(older));
   EXPECT_TRUE(b.needs_structure_check());  // a state from before the check: judged again
+  // The state written just before the check (the recent maxima, no verdict): the same; the
+  // next trial runs uncorrected to be judged, and after data that fit the correction is back.
+  std::vector<double> before_check = a.export_state();
+  before_check.resize(before_check.size() - 4);
+  EXPECT_NO_THROW(b.import_state(before_check));
+  EXPECT_TRUE(b.needs_structure_check());
+  EXPECT_DOUBLE_EQ(b.plan_next({1e-3, 1e-3, 1e-3, 1e-2}, corrected, paper_x(), u).gain, 0.0);
+  const auto fits = test::open_loop_trial(paper_x(), 20.0, 5e-6, 3);
+  b.judge_structure(fits.y, fits.u, nullptr, 1, 1);
+  EXPECT_GT(b.plan_next({1e-3, 1e-3, 1e-3, 1e-2}, {}, paper_x(), u).gain, 0.0);
   b.import_state(a.export_state());
   EXPECT_FALSE(b.needs_structure_check());
   EXPECT_DOUBLE_EQ(b.counters().structure_excess, a.counters().structure_excess);

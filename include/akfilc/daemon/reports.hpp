@@ -29,7 +29,7 @@ struct AxisReport {
   double wt_gain = 0.0;      ///< its gain (0: off)
   int wt_active = 0;         ///< samples corrected
   bool wt_cut = false;       ///< the in-trial guard cut it
-  int wt_backoffs = 0;       ///< gain halvings so far (a trial whose error grew, or a cut)
+  int wt_backoffs = 0;       ///< guard interventions so far (gain halved, or off after a cut)
   int wt_filtered = 0;       ///< trials planned with the robustness filter so far
   bool wt_disabled = false;  ///< the guard has turned it off
   std::string wt_event;      ///< what the guard did after this trial (empty: nothing)

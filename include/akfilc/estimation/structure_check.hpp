@@ -2,7 +2,8 @@
 // Does one trial's data fit the ARX(na, nb) structure of the model? (docs/algorithm.md 9, "The
 // structure check"). The within-trial correction inverts the model sample by sample, so a delay,
 // a lag or a resonance the model lacks turns it against the plant; this test is asked before
-// the correction ever runs, on an uncorrected (open-loop) trial.
+// the correction runs, on an uncorrected (open-loop) trial (after an upgrade from a state
+// without its verdict: on the next uncorrected one).
 //
 // Least squares of y(k+1) = phi(k)^T theta over the trial (phi as in parameter_filter.hpp), then
 // the residuals' autocorrelation rho_l, l = 1..kLags. With the right structure the residual is
@@ -13,7 +14,7 @@
 //
 // Unmodelled dynamics add a part driven by the smooth input: positive correlation over many
 // lags. The test statistic is the largest excess max_l (rho_l - max(0, rho_l^MA)).
-// O(N (na + nb)^2), allocates: for the learning thread between trials.
+// O(N (na + nb)^2 + N log N), allocates: for the learning thread between trials.
 
 #include <cstdint>
 

@@ -133,8 +133,11 @@ class CorrectionPlanner {
   /// The largest |Q(w)| rho/(rho + q|G(w)|^2) |F(w)| over w in (0, pi] (filtered: with Q).
   double map_peak(const ArxModel& model, double gain, bool filtered) const;
   bool enabled() const { return cfg_.mode == WithinTrialMode::inverse; }
-  /// True until an uncorrected, excited trial has been judged by the structure check.
-  bool needs_structure_check() const { return enabled() && std::isnan(counters_.structure_excess); }
+  /// True until an uncorrected, excited trial has been judged by the structure check (false
+  /// once the correction is off for good: nothing to judge for).
+  bool needs_structure_check() const {
+    return enabled() && !counters_.disabled && std::isnan(counters_.structure_excess);
+  }
   /// Judges one uncorrected trial (y(0..N), the applied u(0..N-1)) with the model's orders; the
   /// correction runs only after data that fit, and never after data that do not.
   void judge_structure(const Eigen::VectorXd& y, const Eigen::VectorXd& u,

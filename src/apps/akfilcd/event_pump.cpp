@@ -163,7 +163,7 @@ void EventPump::on_report(const daemon::TrialReport& r) {
                    cfg_.axes[j].name, r.axes[j].model_guard, r.axes[j].model_fallbacks);
     }
     if (!r.axes[j].wt_event.empty()) {
-      spdlog::warn("trial {} axis {}: within-trial guard: {} (gain halvings so far: {})", r.trial,
+      spdlog::warn("trial {} axis {}: within-trial guard: {} (interventions so far: {})", r.trial,
                    cfg_.axes[j].name, r.axes[j].wt_event, r.axes[j].wt_backoffs);
     }
   }
