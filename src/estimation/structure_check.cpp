@@ -10,7 +10,7 @@ namespace akfilc {
 
 namespace {
 
-constexpr int kLags = 5;         // rho_1..rho_5: a lag of one sample shows at 1-3 (measured)
+constexpr int kLags = 5;         // a one-sample delay or lag shows at lags 1-3
 constexpr int kMinSamples = 50;  // fewer residuals: the autocorrelation is too noisy to judge
 
 bool ok(const std::uint8_t* valid, Eigen::Index k) {

@@ -186,9 +186,7 @@ const CorrectionPlan& CorrectionPlanner::plan_next(const ErrorStats& error,
                                                    const ArxModel& next, Eigen::VectorXd& u_next) {
   guard(error, report);
   plan_ = {};
-  if (!enabled() || counters_.disabled || std::isnan(counters_.structure_excess) ||
-      next.b[0] == 0.0)
-    return plan_;
+  if (!enabled() || counters_.disabled || needs_structure_check() || next.b[0] == 0.0) return plan_;
   // The largest gain (halving from the guard's) whose trial-domain map stays below the limit,
   // without the robustness filter if it can.
   bool filtered = false;

@@ -4,6 +4,7 @@
 // input delay of whole samples, or an actuator lag ua(k) = c ua(k-1) + (1 - c) u(k)).
 
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include <Eigen/Core>
@@ -30,7 +31,7 @@ inline OpenLoopTrial open_loop_trial(const ArxModel& plant, double amplitude, do
   Eigen::VectorXd x = Eigen::VectorXd::Zero(N + 1);  // the noise-free output
   Eigen::VectorXd ua = Eigen::VectorXd::Zero(N);     // what the plant's input really was
   for (int k = 0; k < N; ++k) {
-    const double s = 2.0 * 3.14159265358979 * k / N;
+    const double s = 2.0 * std::numbers::pi * k / N;
     t.u(k) = amplitude * (std::sin(s) + 0.3 * std::sin(3.0 * s));
     const double prev = k > 0 ? ua(k - 1) : 0.0;
     ua(k) = extra.lag * prev + (1.0 - extra.lag) * t.u(k);
