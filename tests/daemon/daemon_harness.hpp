@@ -126,13 +126,19 @@ class Harness {
     ctl_->start();
     return wait(timeout_s);
   }
+  /// Until done(), or `timeout_s` with no new report or event (a hang, not a slow machine: a
+  /// busy machine makes trials slower, not fewer), or ten times that in all.
   std::vector<daemon::TrialReport> wait(double timeout_s = 60.0) {
-    const auto t0 = std::chrono::steady_clock::now();
-    while (!ctl_->done() &&
-           std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(timeout_s)) {
+    using clock = std::chrono::steady_clock;
+    const auto quiet = std::chrono::duration<double>(timeout_s);
+    const auto give_up = clock::now() + 10 * quiet;
+    auto last_news = clock::now();
+    while (!ctl_->done() && clock::now() - last_news < quiet && clock::now() < give_up) {
       if (stop_on_fault_ && ctl_->state() == daemon::Lifecycle::fault)
         ctl_->request_stop();  // as akf-ilcd does with on_fault: exit
+      const std::size_t seen = reports_.size() + events_.size();
       drain();
+      if (reports_.size() + events_.size() != seen) last_news = clock::now();
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     ctl_->request_stop();

@@ -10,8 +10,10 @@
 #include <chrono>
 #include <cstdint>
 #include <poll.h>
+#include <sys/eventfd.h>
 #include <thread>
 #include <time.h>
+#include <unistd.h>
 
 #include <akfilc/can/bus.hpp>
 #include <akfilc/can/canopen.hpp>
@@ -28,10 +30,13 @@ inline bool is_sync(const can::Frame& f) {
 /// DriveSimulator::run on a thread of its own, counting the SYNCs it has taken.
 class DriveThread {
  public:
-  DriveThread() = default;
+  DriveThread() : taken_fd_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)) {}
   DriveThread(const DriveThread&) = delete;
   DriveThread& operator=(const DriveThread&) = delete;
-  ~DriveThread() { stop(); }
+  ~DriveThread() {
+    stop();
+    if (taken_fd_ >= 0) ::close(taken_fd_);
+  }
 
   /// priority > 0: SCHED_FIFO at that priority, where permitted.
   void start(drive::DriveSimulator& sim, can::Bus& bus, int priority) {
@@ -46,11 +51,14 @@ class DriveThread {
   /// The drives die: nothing more from them, and no SYNC waits for them any longer.
   void stop() {
     alive_.store(false, std::memory_order_release);
+    signal();  // a SYNC waiting for the drives returns now
     stop_ = true;
     if (thread_.joinable()) thread_.join();
   }
   bool alive() const { return alive_.load(std::memory_order_acquire); }
   std::uint64_t syncs_taken() const { return syncs_taken_.load(std::memory_order_acquire); }
+  /// Readable once a SYNC was taken or the drives died since it was last read (an eventfd).
+  int taken_fd() const { return taken_fd_; }
 
  private:
   // DriveSimulator::run, plus the count of SYNCs taken (published after their replies were sent).
@@ -68,21 +76,31 @@ class DriveThread {
         const std::uint64_t before = sim.stats().syncs;
         sim.on_frame(f, bus, now());
         const std::uint64_t taken = sim.stats().syncs - before;
-        if (taken > 0) syncs_taken_.fetch_add(taken, std::memory_order_release);
+        if (taken > 0) {
+          syncs_taken_.fetch_add(taken, std::memory_order_release);
+          signal();
+        }
       }
       sim.on_time(bus, now());
     }
   }
 
+  void signal() const {
+    const std::uint64_t one = 1;
+    (void)!::write(taken_fd_, &one, sizeof one);
+  }
   std::thread thread_;
+  const int taken_fd_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> alive_{false};
   std::atomic<std::uint64_t> syncs_taken_{0};
 };
 
 /// The master's bus: a SYNC returns once `drives` have taken it (or have died, or `max_wait`
-/// passed, which is counted). Waits by sleeping: the drive thread may be of lower priority on the
-/// same core. Allocates nothing and locks nothing, as the loop's own bus.
+/// passed, which is counted). Waits blocked on the drives' eventfd, never by polling: the drive
+/// thread may be of lower priority on the same core, and a waiter that wakes every few
+/// microseconds starves it, and under load trips the kernel's real-time throttling. Allocates
+/// nothing and locks nothing, as the loop's own bus.
 class LockstepBus final : public can::Bus {
  public:
   LockstepBus(can::Bus& inner, const DriveThread& drives, std::chrono::nanoseconds max_wait)
@@ -94,12 +112,20 @@ class LockstepBus final : public can::Bus {
     if (ec || !is_sync(frame) || !drives_.alive()) return ec;
     const auto deadline = std::chrono::steady_clock::now() + max_wait_;
     while (drives_.syncs_taken() == before && drives_.alive()) {
-      if (std::chrono::steady_clock::now() > deadline) {
+      const auto left = deadline - std::chrono::steady_clock::now();
+      if (left <= std::chrono::nanoseconds(0)) {
         timeouts_.fetch_add(1, std::memory_order_relaxed);
         break;
       }
-      const timespec nap{0, 10000};
-      nanosleep(&nap, nullptr);
+      // The count, not the wakeup, is what counts: a wakeup left from an earlier SYNC only
+      // makes the loop look again.
+      const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
+      const timespec ts{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
+      pollfd p{drives_.taken_fd(), POLLIN, 0};
+      if (::ppoll(&p, 1, &ts, nullptr) > 0) {
+        std::uint64_t n = 0;
+        (void)!::read(drives_.taken_fd(), &n, sizeof n);
+      }
     }
     return ec;
   }
