@@ -10,3 +10,7 @@ target_link_libraries(akfilc_daemon_tests PRIVATE akfilc_daemon akfilc_experimen
 target_include_directories(akfilc_daemon_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/daemon)
 target_compile_definitions(akfilc_daemon_tests PRIVATE AKFILC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(akfilc_daemon_tests PROPERTIES LABELS daemon DISCOVERY_TIMEOUT 60)
+# A stalling machine, for checking by hand that these tests do not depend on the load
+# (docs/testing.md, "Tests under load"); not a test itself.
+add_executable(akfilc_stall_load ../support/stall_load.cpp)
+target_link_libraries(akfilc_stall_load PRIVATE Threads::Threads akfilc_warnings)

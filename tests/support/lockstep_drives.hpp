@@ -7,10 +7,12 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cstdint>
 #include <poll.h>
 #include <sys/eventfd.h>
+#include <system_error>
 #include <thread>
 #include <time.h>
 #include <unistd.h>
@@ -30,12 +32,14 @@ inline bool is_sync(const can::Frame& f) {
 /// DriveSimulator::run on a thread of its own, counting the SYNCs it has taken.
 class DriveThread {
  public:
-  DriveThread() : taken_fd_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)) {}
+  DriveThread() : taken_fd_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)) {
+    if (taken_fd_ < 0) throw std::system_error(errno, std::generic_category(), "eventfd");
+  }
   DriveThread(const DriveThread&) = delete;
   DriveThread& operator=(const DriveThread&) = delete;
   ~DriveThread() {
     stop();
-    if (taken_fd_ >= 0) ::close(taken_fd_);
+    ::close(taken_fd_);
   }
 
   /// priority > 0: SCHED_FIFO at that priority, where permitted.
