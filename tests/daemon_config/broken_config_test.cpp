@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <sstream>
 #include <string>
@@ -33,8 +34,8 @@ struct BrokenCase {
   std::string also{};  ///< another text the message must contain
 };
 
-std::vector<BrokenCase> broken_cases() {
-  const std::string sock = std::string("bus: {backend: socketcan}\n") + kSocketcanAxes;
+// The broken files: unknown keys, missing required keys, wrong types.
+std::vector<BrokenCase> broken_keys_and_types() {
   return {
       // unknown keys at every level
       {"unknown_top", "machine_id: m\ntrail: {samples: 3}\n", "trail"},
@@ -95,6 +96,12 @@ std::vector<BrokenCase> broken_cases() {
        "axes[0].model.numerator"},
       {"type_machine_id", "machine_id: [a, b]\n", "machine_id"},
       {"type_learning", "learning: 3\n", "learning"},
+  };
+}
+
+// The broken files: non-finite and out-of-range numbers, periods, timeouts, counts.
+std::vector<BrokenCase> broken_numbers() {
+  return {
       // NaN, inf, huge
       {"nan_q", "learning: {q: .nan}\n", "learning.q"},
       {"inf_period", "trial: {period: .inf}\n", "trial.period"},
@@ -126,6 +133,13 @@ std::vector<BrokenCase> broken_cases() {
       {"bad_fraction_one", "trial: {max_bad_fraction: 1}\n", "trial.max_bad_fraction"},
       {"min_update_fraction", "learning: {min_update_fraction: 1.5}\n",
        "learning.min_update_fraction"},
+  };
+}
+
+// The broken files: axes and their models.
+std::vector<BrokenCase> broken_axes() {
+  const std::string sock = std::string("bus: {backend: socketcan}\n") + kSocketcanAxes;
+  return {
       // axes
       {"duplicate_node", "axes:\n  - {name: X, node: 1}\n  - {name: Y, node: 1}\n", "axes[1].node"},
       {"duplicate_name",
@@ -194,6 +208,12 @@ std::vector<BrokenCase> broken_cases() {
        "axes:\n  - name: X\n    node: 1\n    model: {numerator: [1e-3, 1e-4], denominator: [1, "
        "-1.2, 0.35], nb: 1}\n  - {name: Y, node: 2}\n",
        "axes[0].model.nb"},
+  };
+}
+
+// The broken files: learning, bus, reference, real-time, logging, state, identity, DDS.
+std::vector<BrokenCase> broken_sections() {
+  return {
       // learning
       {"alpha_one", "learning:\n  filter: {alpha: 1}\n", "learning.filter.alpha"},
       {"beta_zero", "learning:\n  state_filter: {beta: 0}\n", "learning.state_filter.beta"},
@@ -270,6 +290,12 @@ std::vector<BrokenCase> broken_cases() {
       {"dds_enabled_not_bool", "dds: {enabled: sometimes}\n", "dds.enabled"},
       {"dds_stats_period_zero", "dds: {stats_period: 0}\n", "dds.stats_period"},
       {"dds_unknown_key", "dds: {domain: 3}\n", "dds.domain"},
+  };
+}
+
+// The broken files: reference CSV problems.
+std::vector<BrokenCase> broken_references() {
+  return {
       // reference CSV problems: ReferenceError naming the key and the CSV's file and line
       {"unreadable_csv",
        "trial: {reference: missing.csv}\n",
@@ -296,6 +322,17 @@ std::vector<BrokenCase> broken_cases() {
        true,
        "r.csv"},
   };
+}
+
+std::vector<BrokenCase> broken_cases() {
+  std::vector<BrokenCase> all;
+  for (auto* group : {&broken_keys_and_types, &broken_numbers, &broken_axes, &broken_sections,
+                      &broken_references}) {
+    auto cases = group();
+    all.insert(all.end(), std::make_move_iterator(cases.begin()),
+               std::make_move_iterator(cases.end()));
+  }
+  return all;
 }
 
 }  // namespace

@@ -62,194 +62,10 @@ long summary_count(const std::string& log, const std::string& what) {
   return std::regex_search(log, m, re) ? std::stol(m[1].str()) : -1;
 }
 
-}  // namespace
-
-TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOfflineRun) {
-  ASSERT_TRUE(std::filesystem::exists(std::string("/sys/class/net/") + kInterface))
-      << kInterface << " is missing: run this test through tools/vcan-vm";
-  const std::string dir = test::fresh_dir("hil");
-  const std::string state = dir + "/state";
-  const std::string cfg = test::derived_config(
-      dir, "vcan.yaml", "config/vcan.yaml",
-      {{"state_dir: out/state-vcan", "state_dir: " + state},
-       {"trials: 50", "trials: " + std::to_string(kTrials)},
-       // stay up after the trials: akf-ilc-ctl stop ends the run
-       {"when_done: exit", "when_done: idle"},
-       {"domain_id: 0", "domain_id: " + std::to_string(kDomain)},
-       {"config: dds/loopback.xml", "config: " + test::source_path("config/dds/loopback.xml")},
-       // The loop beside the drives on vCPU 0 (as daemon_loss_hil_test.cpp): a VM stall then
-       // delays both instead of losing the drives' replies.
-       {"cpu: -1 ", "cpu: 0 "},
-       // Under a sanitizer in the VM the drive-sim's heartbeats come late when the host is busy
-       // (0.37 s seen): what is judged here is the learning, not the heartbeat supervision.
-       {"heartbeat_timeout: 0.25",
-        "heartbeat_timeout: " + std::to_string(0.25 * test::kTimingScale)}});
-  const std::string xml = test::source_path("config/dds/loopback.xml");
-  const std::vector<std::string> dds_args = {
-      "--domain", std::to_string(kDomain), "--dds-config", xml, "--machine", kMachine};
-  auto tool = [&](const char* path, std::vector<std::string> args) {
-    std::vector<std::string> v{path};
-    v.insert(v.end(), dds_args.begin(), dds_args.end());
-    v.insert(v.end(), args.begin(), args.end());
-    return v;
-  };
-  std::filesystem::create_directories(AKFILC_ARTIFACT_DIR);
-  const std::string dump = std::string(AKFILC_ARTIFACT_DIR) + "/candump-daemon-hil.log";
-  const std::string log_file = std::string(AKFILC_ARTIFACT_DIR) + "/akf-ilcd-hil.log";
-
-  Process candump(test::candump_command(kInterface), dump, dir + "/candump.err");
-  ASSERT_TRUE(candump.started());
-  Process sim({"chrt", "-f", "79", "taskset", "-c", "0", AKFILC_DRIVE_SIM_PATH,
-               test::source_path("config/drive-sim.yaml"), "--interface", kInterface},
-              dir + "/drive-sim.out", "");
-  ASSERT_TRUE(sim.started());
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the drives are on the bus
-  ASSERT_TRUE(sim.running()) << sim.out();
-
-  Process monitor(tool(AKFILC_MONITOR_PATH, {"--json"}), dir + "/monitor.json",
-                  dir + "/monitor.err");
-  ASSERT_TRUE(monitor.started());
-  Process d({AKFILC_DAEMON_PATH, cfg}, dir + "/akf-ilcd.out", log_file);
-
-  // Half way: a monitor started late gets the state and every axis's last status at once. Judged
-  // with the daemon paused at home, so that nothing new is published while the monitor joins:
-  // what it receives can only be the durable history, however long a stalled VM takes.
-  ASSERT_TRUE(test::wait_until([&] { return test::trial_lines(d.err()).size() >= 10; }, 120.0))
-      << d.err();
-  const auto ctl_command = [&](const std::string& command) {
-    Process c(tool(AKFILC_CTL_PATH, {"--timeout", "10", command}), dir + "/ctl-" + command + ".out",
-              dir + "/ctl-" + command + ".err");
-    const auto cs = c.wait(30.0);
-    EXPECT_TRUE(cs.exited && cs.code == 0) << command << ": " << test::describe(cs) << c.err();
-  };
-  ctl_command("pause");
-  ASSERT_TRUE(
-      test::wait_until([&] { return d.err().find("state Paused") != std::string::npos; }, 60.0))
-      << d.err();
-  Process late(tool(AKFILC_MONITOR_PATH, {"--json", "--duration", "5"}), dir + "/late.json",
-               dir + "/late.err");
-  const auto late_st = late.wait(40.0);
-  EXPECT_TRUE(late_st.exited && late_st.code == 0) << test::describe(late_st) << late.err();
-  {
-    // Still paused: the log has caught up with the last trial, and no other can have ended.
-    const long last_trial = static_cast<long>(test::trial_lines(d.err()).size()) - 1;
-    bool paused = false, x = false, y = false;
-    for (const auto& j : json_lines(late.out())) {
-      const std::string topic = j.value("topic", "");
-      if (topic == "akfilc/state" && j.value("state", "") == "Paused") paused = true;
-      if (topic == "akfilc/trial_status" && j.value("trial", -1L) == last_trial)
-        (j.value("axis", "") == "X" ? x : y) = true;
-    }
-    EXPECT_TRUE(paused && x && y) << "late monitor: state Paused " << paused << ", trial "
-                                  << last_trial << " X " << x << " Y " << y << "\n"
-                                  << late.out();
-  }
-  ctl_command("resume");
-
-  // After the 20 trials the daemon waits at home (when_done: idle) until told to stop.
-  ASSERT_TRUE(
-      test::wait_until([&] { return d.err().find("state Finished") != std::string::npos; }, 120.0))
-      << d.err();
-  Process ctl(tool(AKFILC_CTL_PATH, {"--timeout", "10", "stop"}), dir + "/ctl.out",
-              dir + "/ctl.err");
-  const auto ctl_st = ctl.wait(30.0);
-  EXPECT_TRUE(ctl_st.exited && ctl_st.code == 0)
-      << test::describe(ctl_st) << ctl.out() << ctl.err();
-  const auto st = d.wait(30.0);
-  const std::string log = d.err();
-  monitor.signal(SIGTERM);
-  monitor.wait(10.0);
-  sim.signal(SIGTERM);
-  const auto sim_st = sim.wait(10.0);
-  EXPECT_TRUE(test::candump_caught_up(dump, kInterface)) << "candump never logged its sentinel";
-  candump.signal(SIGINT);
-  candump.wait(10.0);
-  ASSERT_TRUE(st.exited && st.code == 0) << test::describe(st) << "\n" << log;
-  EXPECT_TRUE(sim_st.exited && sim_st.code == 0) << test::describe(sim_st) << "\n" << sim.out();
-  EXPECT_NE(log.find("bus: SocketCAN vcan0"), std::string::npos) << log;
-  EXPECT_NE(log.find("command stop"), std::string::npos) << log;
-
-  const auto lines = test::trial_lines(log);
-  ASSERT_EQ(lines.size(), static_cast<std::size_t>(kTrials)) << log;
-  // No loss injected: a sample is missing only when a VM stall kept its reply past its tick, and
-  // the daemon counted that reply late when it came (a late y(N) excepted, no SYNC following it). A
-  // trial is (rightly) not learned from only with more than 5 % of its samples bad (more than 10 of
-  // 201 on an axis): what the run measured, not a fixed number of trials, is the allowance.
-  int not_learned = 0;
-  for (int i = 0; i < kTrials; ++i) {
-    EXPECT_EQ(lines[static_cast<std::size_t>(i)].trial, i);
-    if (!lines[static_cast<std::size_t>(i)].learned) ++not_learned;
-  }
-  const long missing = summary_count(log, "missing feedback");
-  const long rejected = summary_count(log, "rejected samples");
-  const long late_replies = summary_count(log, "late replies");
-  ASSERT_TRUE(missing >= 0 && rejected >= 0 && late_replies >= 0) << log;
-  std::printf("%d trials not learned; missing %ld, rejected %ld, late replies %ld\n", not_learned,
-              missing, rejected, late_replies);
-  // (A late y(N) is not counted late, no SYNC following it: one per axis and trial more.)
-  EXPECT_LE(missing, late_replies + 2L * kTrials) << "samples missing, not late: lost";
-  EXPECT_GE(missing + rejected, 11L * not_learned) << "a trial not learned from without cause";
-  const auto& last = lines.back();
-  ASSERT_EQ(last.trial, kTrials - 1);
-  ASSERT_EQ(last.mae.size(), 2U) << log;
-
-  // The offline run of the same plants, seed and learning settings (akf-ilc-sim's akf-auto).
-  Scenario s = builtin_scenario("paper");
-  s.trials = kTrials;
-  const MethodRun offline = run_method(s, Method::akf_auto);
-  // Converging like the offline run: the mean MAE of the last five trials (one trial alone
-  // varies by +-50 % with the noise) within 2x of the offline run's after as many updates.
-  for (std::size_t j = 0; j < 2; ++j) {
-    const auto c = test::compare_with_offline(lines, offline, j, 5);
-    ASSERT_GT(c.trials, 0) << "axis " << j;
-    std::printf("axis %zu: mean MAE of trials %d-%d over vcan %.3e, offline %.3e (ratio %.2f)\n", j,
-                kTrials - 5, kTrials - 1, c.daemon, c.offline, c.daemon / c.offline);
-    RecordProperty("mae_ratio_axis" + std::to_string(j), std::to_string(c.daemon / c.offline));
-    EXPECT_LT(c.daemon, 2.0 * c.offline) << "axis " << j;
-    if (not_learned == 0) {
-      EXPECT_LT(c.daemon, 0.01 * lines.front().mae[j]) << "axis " << j;
-    }
-  }
-  // The monitor saw every trial's status of both axes, in order, with the daemon's MAE (its log
-  // prints three digits), and how long after the trial's end each arrived.
-  {
-    std::map<std::string, std::vector<nlohmann::json>> by_axis;
-    std::vector<double> latency_ms;
-    for (const auto& j : json_lines(monitor.out())) {
-      if (j.value("topic", "") != "akfilc/trial_status") continue;
-      by_axis[j.value("axis", "")].push_back(j);
-      latency_ms.push_back(
-          static_cast<double>(j.value("received_ns", 0LL) - j.value("trial_end_ns", 0LL)) * 1e-6);
-    }
-    const char* axes[] = {"X", "Y"};
-    for (std::size_t a = 0; a < 2; ++a) {
-      const auto& v = by_axis[axes[a]];
-      ASSERT_EQ(v.size(), static_cast<std::size_t>(kTrials)) << axes[a] << "\n" << monitor.out();
-      for (int i = 0; i < kTrials; ++i) {
-        const auto& j = v[static_cast<std::size_t>(i)];
-        EXPECT_EQ(j.value("trial", -1), i) << axes[a];
-        const double logged = lines[static_cast<std::size_t>(i)].mae[a];
-        if (j["mae"].is_number() && std::isfinite(logged)) {
-          EXPECT_NEAR(j["mae"].get<double>(), logged, 0.01 * logged) << axes[a] << " trial " << i;
-        }
-      }
-    }
-    std::sort(latency_ms.begin(), latency_ms.end());
-    if (!latency_ms.empty()) {
-      const double p50 = latency_ms[latency_ms.size() / 2];
-      std::printf("trial end -> monitor: p50 %.1f ms, max %.1f ms over %zu statuses\n", p50,
-                  latency_ms.back(), latency_ms.size());
-      RecordProperty("status_latency_p50_ms", std::to_string(p50));
-      RecordProperty("status_latency_max_ms", std::to_string(latency_ms.back()));
-    }
-  }
-
-  const auto loaded =
-      persistence::load_state(state, daemon::learning_hash(daemon::load_daemon_config(cfg)));
-  ASSERT_EQ(loaded.status, persistence::LoadStatus::loaded) << loaded.message;
-  EXPECT_EQ(loaded.state.next_trial, kTrials);
-
-  // The candump log (kept as an artifact) decodes with the documented mapping.
+// The candump log (kept as an artifact) decodes with the documented mapping: every SYNC,
+// command and reply on the bus, SYNC #0 half a period after the home commands, and the stop's
+// quick stop and disable to both drives.
+void expect_the_candump_log_as_documented(const std::string& dump) {
   const test::CandumpLog dumped = test::read_candump(dump);
   ASSERT_TRUE(dumped.unparsable.empty()) << "unparsable candump line: " << dumped.unparsable[0];
   const auto seconds = [](can::FrameClock::time_point t) {
@@ -313,8 +129,256 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
   EXPECT_TRUE(quick_stopped[0] && quick_stopped[1] && disabled[0] && disabled[1])
       << "quick stop " << quick_stopped[0] << quick_stopped[1] << " disable " << disabled[0]
       << disabled[1];
-  RecordProperty("candump_frames", std::to_string(frames));
+  ::testing::Test::RecordProperty("candump_frames", std::to_string(frames));
 }
+
+// The monitor saw every trial's status of both axes, in order, with the daemon's MAE (its log
+// prints three digits), and how long after the trial's end each arrived.
+void expect_the_monitor_saw_every_status(const std::string& monitor_out,
+                                         const std::vector<test::TrialLine>& lines) {
+  std::map<std::string, std::vector<nlohmann::json>> by_axis;
+  std::vector<double> latency_ms;
+  for (const auto& j : json_lines(monitor_out)) {
+    if (j.value("topic", "") != "akfilc/trial_status") continue;
+    by_axis[j.value("axis", "")].push_back(j);
+    latency_ms.push_back(
+        static_cast<double>(j.value("received_ns", 0LL) - j.value("trial_end_ns", 0LL)) * 1e-6);
+  }
+  const char* axes[] = {"X", "Y"};
+  for (std::size_t a = 0; a < 2; ++a) {
+    const auto& v = by_axis[axes[a]];
+    ASSERT_EQ(v.size(), static_cast<std::size_t>(kTrials)) << axes[a] << "\n" << monitor_out;
+    for (int i = 0; i < kTrials; ++i) {
+      const auto& j = v[static_cast<std::size_t>(i)];
+      EXPECT_EQ(j.value("trial", -1), i) << axes[a];
+      const double logged = lines[static_cast<std::size_t>(i)].mae[a];
+      if (j["mae"].is_number() && std::isfinite(logged)) {
+        EXPECT_NEAR(j["mae"].get<double>(), logged, 0.01 * logged) << axes[a] << " trial " << i;
+      }
+    }
+  }
+  std::sort(latency_ms.begin(), latency_ms.end());
+  if (!latency_ms.empty()) {
+    const double p50 = latency_ms[latency_ms.size() / 2];
+    std::printf("trial end -> monitor: p50 %.1f ms, max %.1f ms over %zu statuses\n", p50,
+                latency_ms.back(), latency_ms.size());
+    ::testing::Test::RecordProperty("status_latency_p50_ms", std::to_string(p50));
+    ::testing::Test::RecordProperty("status_latency_max_ms", std::to_string(latency_ms.back()));
+  }
+}
+
+// Converging like the offline run of the same plants, seed and learning settings (akf-ilc-sim's
+// akf-auto): the mean MAE of the last five trials (one trial alone varies by +-50 % with the
+// noise) within 2x of the offline run's after as many updates.
+void expect_convergence_as_offline(const std::vector<test::TrialLine>& lines, int not_learned) {
+  Scenario s = builtin_scenario("paper");
+  s.trials = kTrials;
+  const MethodRun offline = run_method(s, Method::akf_auto);
+  for (std::size_t j = 0; j < 2; ++j) {
+    const auto c = test::compare_with_offline(lines, offline, j, 5);
+    ASSERT_GT(c.trials, 0) << "axis " << j;
+    std::printf("axis %zu: mean MAE of trials %d-%d over vcan %.3e, offline %.3e (ratio %.2f)\n", j,
+                kTrials - 5, kTrials - 1, c.daemon, c.offline, c.daemon / c.offline);
+    ::testing::Test::RecordProperty("mae_ratio_axis" + std::to_string(j),
+                                    std::to_string(c.daemon / c.offline));
+    EXPECT_LT(c.daemon, 2.0 * c.offline) << "axis " << j;
+    if (not_learned == 0) {
+      EXPECT_LT(c.daemon, 0.01 * lines.front().mae[j]) << "axis " << j;
+    }
+  }
+}
+
+// A monitor started late gets the state and every axis's last status at once (the daemon is
+// paused at home, so that what it receives can only be the durable history).
+void expect_a_late_monitor_gets_the_picture(const std::vector<std::string>& command,
+                                            const std::string& dir, const std::string& log) {
+  Process late(command, dir + "/late.json", dir + "/late.err");
+  const auto late_st = late.wait(40.0);
+  EXPECT_TRUE(late_st.exited && late_st.code == 0) << test::describe(late_st) << late.err();
+  // Still paused: the log has caught up with the last trial, and no other can have ended.
+  const long last_trial = static_cast<long>(test::trial_lines(log).size()) - 1;
+  bool paused = false, x = false, y = false;
+  for (const auto& j : json_lines(late.out())) {
+    const std::string topic = j.value("topic", "");
+    if (topic == "akfilc/state" && j.value("state", "") == "Paused") paused = true;
+    if (topic == "akfilc/trial_status" && j.value("trial", -1L) == last_trial)
+      (j.value("axis", "") == "X" ? x : y) = true;
+  }
+  EXPECT_TRUE(paused && x && y) << "late monitor: state Paused " << paused << ", trial "
+                                << last_trial << " X " << x << " Y " << y << "\n"
+                                << late.out();
+}
+
+// config/vcan.yaml with this test's state, trials, DDS domain and timing.
+std::string hil_config(const std::string& dir, const std::string& state) {
+  return test::derived_config(
+      dir, "vcan.yaml", "config/vcan.yaml",
+      {{"state_dir: out/state-vcan", "state_dir: " + state},
+       {"trials: 50", "trials: " + std::to_string(kTrials)},
+       // stay up after the trials: akf-ilc-ctl stop ends the run
+       {"when_done: exit", "when_done: idle"},
+       {"domain_id: 0", "domain_id: " + std::to_string(kDomain)},
+       {"config: dds/loopback.xml", "config: " + test::source_path("config/dds/loopback.xml")},
+       // The loop beside the drives on vCPU 0 (as daemon_loss_hil_test.cpp): a VM stall then
+       // delays both instead of losing the drives' replies.
+       {"cpu: -1 ", "cpu: 0 "},
+       // Under a sanitizer in the VM the drive-sim's heartbeats come late when the host is busy
+       // (0.37 s seen): what is judged here is the learning, not the heartbeat supervision.
+       {"heartbeat_timeout: 0.25",
+        "heartbeat_timeout: " + std::to_string(0.25 * test::kTimingScale)}});
+}
+
+// akf-ilc-monitor or akf-ilc-ctl on this test's domain, for its machine.
+std::vector<std::string> tool(const char* path, const std::vector<std::string>& args) {
+  std::vector<std::string> v{path, "--domain", std::to_string(kDomain)};
+  for (const std::string& a :
+       {std::string("--dds-config"), test::source_path("config/dds/loopback.xml"),
+        std::string("--machine"), std::string(kMachine)})
+    v.push_back(a);
+  v.insert(v.end(), args.begin(), args.end());
+  return v;
+}
+
+// Every trial in the log in order, and a trial not learned from only with cause. No loss
+// injected: a sample is missing only when a VM stall kept its reply past its tick, and the daemon
+// counted that reply late when it came (a late y(N) excepted, no SYNC following it). A trial is
+// (rightly) not learned from only with more than 5 % of its samples bad (more than 10 of 201 on
+// an axis): what the run measured, not a fixed number of trials, is the allowance. Returns the
+// trials not learned from.
+int expect_every_trial_and_its_counts(const std::vector<test::TrialLine>& lines,
+                                      const std::string& log) {
+  int not_learned = 0;
+  for (int i = 0; i < kTrials; ++i) {
+    EXPECT_EQ(lines[static_cast<std::size_t>(i)].trial, i);
+    if (!lines[static_cast<std::size_t>(i)].learned) ++not_learned;
+  }
+  const long missing = summary_count(log, "missing feedback");
+  const long rejected = summary_count(log, "rejected samples");
+  const long late_replies = summary_count(log, "late replies");
+  EXPECT_TRUE(missing >= 0 && rejected >= 0 && late_replies >= 0) << log;
+  std::printf("%d trials not learned; missing %ld, rejected %ld, late replies %ld\n", not_learned,
+              missing, rejected, late_replies);
+  // (A late y(N) is not counted late, no SYNC following it: one per axis and trial more.)
+  EXPECT_LE(missing, late_replies + 2L * kTrials) << "samples missing, not late: lost";
+  EXPECT_GE(missing + rejected, 11L * not_learned) << "a trial not learned from without cause";
+  return not_learned;
+}
+
+}  // namespace
+
+TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOfflineRun) {
+  ASSERT_TRUE(std::filesystem::exists(std::string("/sys/class/net/") + kInterface))
+      << kInterface << " is missing: run this test through tools/vcan-vm";
+  const std::string dir = test::fresh_dir("hil");
+  const std::string state = dir + "/state";
+  const std::string cfg = hil_config(dir, state);
+  std::filesystem::create_directories(AKFILC_ARTIFACT_DIR);
+  const std::string dump = std::string(AKFILC_ARTIFACT_DIR) + "/candump-daemon-hil.log";
+  const std::string log_file = std::string(AKFILC_ARTIFACT_DIR) + "/akf-ilcd-hil.log";
+
+  Process candump(test::candump_command(kInterface), dump, dir + "/candump.err");
+  ASSERT_TRUE(candump.started());
+  Process sim({"chrt", "-f", "79", "taskset", "-c", "0", AKFILC_DRIVE_SIM_PATH,
+               test::source_path("config/drive-sim.yaml"), "--interface", kInterface},
+              dir + "/drive-sim.out", "");
+  ASSERT_TRUE(sim.started());
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the drives are on the bus
+  ASSERT_TRUE(sim.running()) << sim.out();
+
+  Process monitor(tool(AKFILC_MONITOR_PATH, {"--json"}), dir + "/monitor.json",
+                  dir + "/monitor.err");
+  ASSERT_TRUE(monitor.started());
+  Process d({AKFILC_DAEMON_PATH, cfg}, dir + "/akf-ilcd.out", log_file);
+
+  // Half way: a monitor started late gets the state and every axis's last status at once. Judged
+  // with the daemon paused at home, so that nothing new is published while the monitor joins:
+  // what it receives can only be the durable history, however long a stalled VM takes.
+  ASSERT_TRUE(test::wait_until([&] { return test::trial_lines(d.err()).size() >= 10; }, 120.0))
+      << d.err();
+  const auto ctl_command = [&](const std::string& command) {
+    Process c(tool(AKFILC_CTL_PATH, {"--timeout", "10", command}), dir + "/ctl-" + command + ".out",
+              dir + "/ctl-" + command + ".err");
+    const auto cs = c.wait(30.0);
+    EXPECT_TRUE(cs.exited && cs.code == 0) << command << ": " << test::describe(cs) << c.err();
+  };
+  ctl_command("pause");
+  ASSERT_TRUE(
+      test::wait_until([&] { return d.err().find("state Paused") != std::string::npos; }, 60.0))
+      << d.err();
+  expect_a_late_monitor_gets_the_picture(tool(AKFILC_MONITOR_PATH, {"--json", "--duration", "5"}),
+                                         dir, d.err());
+  ctl_command("resume");
+
+  // After the 20 trials the daemon waits at home (when_done: idle) until told to stop.
+  ASSERT_TRUE(
+      test::wait_until([&] { return d.err().find("state Finished") != std::string::npos; }, 120.0))
+      << d.err();
+  Process ctl(tool(AKFILC_CTL_PATH, {"--timeout", "10", "stop"}), dir + "/ctl.out",
+              dir + "/ctl.err");
+  const auto ctl_st = ctl.wait(30.0);
+  EXPECT_TRUE(ctl_st.exited && ctl_st.code == 0)
+      << test::describe(ctl_st) << ctl.out() << ctl.err();
+  const auto st = d.wait(30.0);
+  const std::string log = d.err();
+  monitor.signal(SIGTERM);
+  monitor.wait(10.0);
+  sim.signal(SIGTERM);
+  const auto sim_st = sim.wait(10.0);
+  EXPECT_TRUE(test::candump_caught_up(dump, kInterface)) << "candump never logged its sentinel";
+  candump.signal(SIGINT);
+  candump.wait(10.0);
+  ASSERT_TRUE(st.exited && st.code == 0) << test::describe(st) << "\n" << log;
+  EXPECT_TRUE(sim_st.exited && sim_st.code == 0) << test::describe(sim_st) << "\n" << sim.out();
+  EXPECT_NE(log.find("bus: SocketCAN vcan0"), std::string::npos) << log;
+  EXPECT_NE(log.find("command stop"), std::string::npos) << log;
+
+  const auto lines = test::trial_lines(log);
+  ASSERT_EQ(lines.size(), static_cast<std::size_t>(kTrials)) << log;
+  const int not_learned = expect_every_trial_and_its_counts(lines, log);
+  ASSERT_EQ(lines.back().mae.size(), 2U) << log;
+  expect_convergence_as_offline(lines, not_learned);
+  expect_the_monitor_saw_every_status(monitor.out(), lines);
+
+  const auto loaded =
+      persistence::load_state(state, daemon::learning_hash(daemon::load_daemon_config(cfg)));
+  ASSERT_EQ(loaded.status, persistence::LoadStatus::loaded) << loaded.message;
+  EXPECT_EQ(loaded.state.next_trial, kTrials);
+
+  expect_the_candump_log_as_documented(dump);
+}
+
+namespace {
+
+// What the bus shows around a heartbeat loss: the last heartbeat before the master's quick
+// stop, the quick stop, and the targets and SYNCs after it.
+struct AfterTheLoss {
+  std::optional<can::FrameClock::time_point> last_heartbeat, quick_stop;
+  std::size_t after_stop_targets = 0, after_stop_syncs = 0;
+};
+
+AfterTheLoss read_the_loss(const test::CandumpLog& dumped) {
+  AfterTheLoss out;
+  auto& [last_heartbeat, quick_stop, after_stop_targets, after_stop_syncs] = out;
+  can::canopen::Decoder decoder;
+  for (const can::Frame& f : dumped.frames) {
+    const can::Frame* frame = &f;
+    const auto r = decoder.decode(f);
+    if (!r.ok()) continue;
+    if (r.get<can::canopen::Heartbeat>() != nullptr && !quick_stop)
+      last_heartbeat = frame->timestamp;
+    if (const auto* p = r.get<can::canopen::Rpdo1>()) {
+      if (!quick_stop && p->controlword == 0x0002) {
+        quick_stop = frame->timestamp;
+      } else if (quick_stop && (p->command != 0 || (p->controlword & 0x000F) == 0x000F)) {
+        ++after_stop_targets;  // a target or "enable operation" after the quick stop
+      }
+    }
+    if (quick_stop && r.get<can::canopen::Sync>() != nullptr) ++after_stop_syncs;
+  }
+  return out;
+}
+
+}  // namespace
 
 // Issue 6, heartbeat loss over vcan: akf-ilc-drive-sim stops its heartbeats mid-run. The daemon
 // quick-stops within three heartbeat periods of the last heartbeat, faults with the reason, keeps
@@ -360,25 +424,8 @@ TEST(DaemonOverVcan, HeartbeatLossQuickStopsWithinThreePeriodsAndNothingMovesAft
   ASSERT_TRUE(dumped.unparsable.empty()) << dumped.unparsable[0];
   // A frame candump missed could be the last heartbeat or a target after the stop.
   EXPECT_EQ(dumped.dropped, 0U) << "candump's socket dropped frames: the log is incomplete";
-  can::canopen::Decoder decoder;
-  using Clock = can::FrameClock;
-  std::optional<Clock::time_point> last_heartbeat, quick_stop;
-  std::size_t after_stop_targets = 0, after_stop_syncs = 0;
-  for (const can::Frame& f : dumped.frames) {
-    const can::Frame* frame = &f;
-    const auto r = decoder.decode(f);
-    if (!r.ok()) continue;
-    if (r.get<can::canopen::Heartbeat>() != nullptr && !quick_stop)
-      last_heartbeat = frame->timestamp;
-    if (const auto* p = r.get<can::canopen::Rpdo1>()) {
-      if (!quick_stop && p->controlword == 0x0002) {
-        quick_stop = frame->timestamp;
-      } else if (quick_stop && (p->command != 0 || (p->controlword & 0x000F) == 0x000F)) {
-        ++after_stop_targets;  // a target or "enable operation" after the quick stop
-      }
-    }
-    if (quick_stop && r.get<can::canopen::Sync>() != nullptr) ++after_stop_syncs;
-  }
+  const auto [last_heartbeat, quick_stop, after_stop_targets, after_stop_syncs] =
+      read_the_loss(dumped);
   ASSERT_TRUE(last_heartbeat.has_value() && quick_stop.has_value()) << dump;
   const double reaction_s = std::chrono::duration<double>(*quick_stop - *last_heartbeat).count();
   std::printf(

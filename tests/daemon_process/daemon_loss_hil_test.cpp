@@ -218,6 +218,25 @@ TEST(DaemonLossOverVcan, TenPercentLossTrialsAreNotLearnedAndTheLearnedStateStay
               static_cast<long long>(after.state.next_trial), compared);
 }
 
+namespace {
+
+// Axis X's recorded y per sample of the last trial (traces.csv of the run's output).
+std::map<int, double> recorded_x(const std::string& traces_csv) {
+  std::map<int, double> y;
+  std::istringstream in(test::slurp(traces_csv));
+  std::string line;
+  std::getline(in, line);  // method,axis,k,r,y,y_true,y_filtered,u
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (f.size() >= 5 && f[1] == "X") y[std::stoi(f[2])] = std::strtod(f[4].c_str(), nullptr);
+  }
+  return y;
+}
+
+}  // namespace
+
 // Glitched positions over the bus (akf-ilc-drive-sim --glitch / --glitch-jump) on axis X: INT32_MAX
 // in trial 1, INT32_MIN in trial 2, an impossible jump (+5 cm, five times max_step, no encoder
 // extreme) in trial 3, each at sample 50; and all three in the last trial 4 (samples 50, 100,
@@ -286,18 +305,7 @@ TEST(DaemonLossOverVcan, GlitchedPositionsAreRejectedCountedAndNeverLearnedFrom)
   }
 
   // The last trial's record: at each glitched sample the last good value is held, not the glitch.
-  std::map<int, double> y;
-  {
-    std::istringstream in(test::slurp(r.out_dir + "/traces.csv"));
-    std::string line;
-    std::getline(in, line);  // method,axis,k,r,y,y_true,y_filtered,u
-    while (std::getline(in, line)) {
-      std::vector<std::string> f;
-      std::stringstream ss(line);
-      for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
-      if (f.size() >= 5 && f[1] == "X") y[std::stoi(f[2])] = std::strtod(f[4].c_str(), nullptr);
-    }
-  }
+  std::map<int, double> y = recorded_x(r.out_dir + "/traces.csv");
   ASSERT_EQ(y.size(), static_cast<std::size_t>(kSamples + 1)) << r.out_dir << "/traces.csv";
   // The sample after a glitch is valid again; in a run with late replies it may itself be one
   // (missing, held too): then the record resumes within 10 samples (a longer hold is more than

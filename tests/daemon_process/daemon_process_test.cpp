@@ -132,6 +132,32 @@ TEST(DaemonProcess, ASecondSignalExitsAtOnceAndTheStateStaysLoadable) {
   EXPECT_GE(loaded.state.next_trial, 1);
 }
 
+namespace {
+
+// After the kills: a run to a fixed number of trials resumes from the last state (its
+// next_trial `next`) and finishes, and the killed writers' temporary files are gone.
+void expect_a_final_run_resumes_and_finishes(const std::string& dir, const std::string& cfg,
+                                             const std::string& state, std::uint64_t hash,
+                                             long next) {
+  const long total = next + 3;
+  Process d({kDaemon, cfg, "--trials", std::to_string(total)}, dir + "/final.out",
+            dir + "/final.err");
+  const auto st = d.wait(60.0);
+  const std::string log = d.err();
+  ASSERT_TRUE(st.exited && st.code == 0) << test::describe(st) << "\n" << log;
+  EXPECT_EQ(test::resumed_at(log), std::optional<long>(next)) << log;
+  const auto lines = test::trial_lines(log);
+  ASSERT_EQ(lines.size(), 3U) << log;
+  for (long k = 0; k < 3; ++k) EXPECT_EQ(lines[static_cast<std::size_t>(k)].trial, next + k);
+  const auto loaded = persistence::load_state(state, hash);
+  ASSERT_EQ(loaded.status, LoadStatus::loaded) << loaded.message;
+  EXPECT_EQ(loaded.state.next_trial, total);
+  // The temporary files of the killed writers were cleaned up by the next writes.
+  EXPECT_TRUE(test::files_containing(state, ".tmp-").empty());
+}
+
+}  // namespace
+
 TEST(DaemonProcess, KillNineFiftyTimesAlwaysLeavesALoadableStateThatOnlyMovesForward) {
   const std::string dir = test::fresh_dir("kill9");
   const std::string state = dir + "/state";
@@ -189,22 +215,7 @@ TEST(DaemonProcess, KillNineFiftyTimesAlwaysLeavesALoadableStateThatOnlyMovesFor
   const double kill_s = seconds_since(t_all);
   ASSERT_GE(next, 1) << "no trial ever finished in " << kKills << " runs";
 
-  // A final run to a fixed number of trials resumes from the last state and finishes.
-  const long total = next + 3;
-  Process d({kDaemon, cfg, "--trials", std::to_string(total)}, dir + "/final.out",
-            dir + "/final.err");
-  const auto st = d.wait(60.0);
-  const std::string log = d.err();
-  ASSERT_TRUE(st.exited && st.code == 0) << test::describe(st) << "\n" << log;
-  EXPECT_EQ(test::resumed_at(log), std::optional<long>(next)) << log;
-  const auto lines = test::trial_lines(log);
-  ASSERT_EQ(lines.size(), 3U) << log;
-  for (long k = 0; k < 3; ++k) EXPECT_EQ(lines[static_cast<std::size_t>(k)].trial, next + k);
-  const auto loaded = persistence::load_state(state, hash);
-  ASSERT_EQ(loaded.status, LoadStatus::loaded) << loaded.message;
-  EXPECT_EQ(loaded.state.next_trial, total);
-  // The temporary files of the killed writers were cleaned up by the next writes.
-  EXPECT_TRUE(test::files_containing(state, ".tmp-").empty());
+  ASSERT_NO_FATAL_FAILURE(expect_a_final_run_resumes_and_finishes(dir, cfg, state, hash, next));
 
   std::printf(
       "kill -9 x %d in %.1f s: %d mid-write (temporary file left), %d hunted, %d with no "

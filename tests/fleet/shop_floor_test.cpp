@@ -65,14 +65,44 @@ void report(const Cost& c, double stopped_s, double killed_s) {
   ::testing::Test::RecordProperty("idle_cpu_percent_per_machine", std::to_string(steady_pct));
 }
 
+// Every trial's status of every machine: the daemon's own count, none lost, none twice.
+void expect_every_status_counted_once(const Metrics& m,
+                                      const std::vector<std::unique_ptr<Process>>& d) {
+  for (int i = 0; i < kMachines; ++i) {
+    const auto own = static_cast<double>(trial_lines(d[i]->err()).size());
+    for (const char* axis : {"X", "Y"}) {
+      const std::string a = std::string(",axis=\"") + axis + "\"";
+      EXPECT_EQ(metric(m, "akfilc_trial_statuses_total", machine(i), a), own) << machine(i) << axis;
+      EXPECT_EQ(metric(m, "akfilc_trial_status_repeats_total", machine(i), a), 0.0) << machine(i);
+      EXPECT_EQ(metric(m, "akfilc_trial_status_gaps_total", machine(i), a), 0.0) << machine(i);
+    }
+  }
+}
+
+// The standing cost: the daemons idle (loop statistics once a second), a scrape a second.
+void measure_the_standing_cost(Exporter& ex, const ProcessCost& burst, Cost& cost) {
+  Metrics m;
+  const auto t_steady = Clock::now();
+  for (int k = 0; k < kSteadyScrapes; ++k) {
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+    m = ex.scrape();
+  }
+  const ProcessCost steady = process_cost(ex.process().pid());
+  cost.steady_wall_s = seconds_since(t_steady);
+  cost.steady_cpu_s = steady.cpu_s - burst.cpu_s;
+  cost.steady_samples = samples_taken(m) - cost.burst_samples;
+  cost.rss_floor_kb = steady.rss_kb;
+  cost.series_per_machine = count_of(ex.lines_of(machine(2)), "\n");
+  cost.scrape_bytes = http_get(ex.port(), "/metrics").body.size();
+}
+
 TEST(FleetShopFloor, EightMachinesSeenCountedOnceAndMarkedDown) {
   const std::string dir = fresh_dir("fleet_floor");
   Exporter ex(dir, kDomain);
   ASSERT_GT(ex.wait_port(20.0), 0) << ex.log();
   ASSERT_TRUE(wait_until([&] { return !ex.scrape().empty(); }, 10.0, 0.05)) << ex.log();
   Cost cost;
-  const ProcessCost idle = process_cost(ex.process().pid());
-  cost.rss_idle_kb = idle.rss_kb;
+  cost.rss_idle_kb = process_cost(ex.process().pid()).rss_kb;
 
   std::vector<std::unique_ptr<Process>> d;
   std::vector<Clock::time_point> started;
@@ -104,7 +134,7 @@ TEST(FleetShopFloor, EightMachinesSeenCountedOnceAndMarkedDown) {
         << machine(i) << ":\n"
         << d[i]->err();
   }
-  // Every trial's status of every machine: the daemon's own count, none lost, none twice.
+  // Until the exporter has every machine's last trial.
   Metrics m;
   const auto final_trial = [&](int i, const char* axis) {
     return metric(m, "akfilc_axis_trial", machine(i), std::string(",axis=\"") + axis + "\"");
@@ -121,30 +151,9 @@ TEST(FleetShopFloor, EightMachinesSeenCountedOnceAndMarkedDown) {
       10.0, 0.05);
   const ProcessCost burst = process_cost(ex.process().pid());
   cost.burst_samples = samples_taken(m);
-  for (int i = 0; i < kMachines; ++i) {
-    const auto own = static_cast<double>(trial_lines(d[i]->err()).size());
-    for (const char* axis : {"X", "Y"}) {
-      const std::string a = std::string(",axis=\"") + axis + "\"";
-      EXPECT_EQ(metric(m, "akfilc_trial_statuses_total", machine(i), a), own) << machine(i) << axis;
-      EXPECT_EQ(metric(m, "akfilc_trial_status_repeats_total", machine(i), a), 0.0) << machine(i);
-      EXPECT_EQ(metric(m, "akfilc_trial_status_gaps_total", machine(i), a), 0.0) << machine(i);
-    }
-  }
+  expect_every_status_counted_once(m, d);
   EXPECT_EQ(m["akfilc_exporter_machines"], kMachines);
-
-  // The standing cost: the daemons idle (loop statistics once a second), a scrape a second.
-  const auto t_steady = Clock::now();
-  for (int k = 0; k < kSteadyScrapes; ++k) {
-    std::this_thread::sleep_for(std::chrono::seconds(1));
-    m = ex.scrape();
-  }
-  const ProcessCost steady = process_cost(ex.process().pid());
-  cost.steady_wall_s = seconds_since(t_steady);
-  cost.steady_cpu_s = steady.cpu_s - burst.cpu_s;
-  cost.steady_samples = samples_taken(m) - cost.burst_samples;
-  cost.rss_floor_kb = steady.rss_kb;
-  cost.series_per_machine = count_of(ex.lines_of(machine(2)), "\n");
-  cost.scrape_bytes = http_get(ex.port(), "/metrics").body.size();
+  measure_the_standing_cost(ex, burst, cost);
 
   // One stopped (SIGTERM: its writers leave), one killed (its lease runs out): both down.
   d[0]->signal(SIGTERM);

@@ -137,11 +137,9 @@ enum Action : unsigned {
   kAdvance = 17,
 };
 
-void canopen_seeds(const fs::path& dir) {
-  using akfilc::can::Frame;
+// Each message type alone (setup 0: one axis, node 1), polled.
+void single_message_seeds(const fs::path& dir) {
   const co::NodeId n1(1);
-  const co::NodeId n2(2);
-  // Each message type alone (setup 0: one axis, node 1), polled.
   Records(0).message(co::Nmt{co::NmtCommand::start, std::nullopt}, kPoll).write(dir / "nmt.bin");
   Records(0)
       .message(co::Sync{}, kPoll)
@@ -159,6 +157,13 @@ void canopen_seeds(const fs::path& dir) {
       .message(co::Heartbeat{n1, co::NmtState::operational})
       .message(co::Heartbeat{n1, co::NmtState::stopped}, kPoll)
       .write(dir / "heartbeat.bin");
+}
+
+void canopen_seeds(const fs::path& dir) {
+  using akfilc::can::Frame;
+  const co::NodeId n1(1);
+  const co::NodeId n2(2);
+  single_message_seeds(dir);
 
   // Bring-up and trials with two axes (setup: bring up, 2 axes, error frames delivered): the
   // drives answer each SYNC with TPDO1 echoing counters 1, 2, ...; commands, homing, a late

@@ -57,15 +57,22 @@ TEST(DdsAbuse, WithNoMonitorAtAllTheRunIsAsWithoutDds) {
   expect_same_learning(r, d, "no monitor at all");
 }
 
-// (b) Readers that stop: akf-ilc-monitor --json stopped (SIGSTOP) for most of the run, and in this
-// process a reliable reader on every topic that never takes and has room for 4 samples (so that
-// it soon refuses more and stops acknowledging: the kind of reader that would make a keep-all
-// writer block). The daemon's trials and loop are as without DDS, it exits by itself as soon,
-// and the monitor, continued, catches up: the last trial's status and Finished.
-TEST(DdsAbuse, AStoppedMonitorAndAReaderThatNeverTakesHoldNothingUp) {
-  constexpr int kDomain = 110;
-  const std::string dir = test::fresh_dir("abuse_stuck");
-  dds::Participant stuck(kDomain, test::loopback_xml());
+namespace {
+
+// The first trial whose status says it missed samples (-1: none).
+long first_missed_in(const std::vector<json>& statuses) {
+  struct Missed {
+    long trial;
+    long bad;
+  };
+  std::vector<Missed> missed;
+  for (const auto& j : statuses)
+    missed.push_back({j["trial"].get<long>(), j["rejected_samples"].get<long>()});
+  return first_missed(missed);
+}
+
+// A reliable reader on every topic that never takes and has room for 4 samples.
+std::vector<dds_entity_t> stuck_readers_on(const dds::Participant& stuck) {
   std::vector<dds_entity_t> stuck_readers;
   for (const auto t :
        {dds::TopicKind::state, dds::TopicKind::trial_status, dds::TopicKind::loop_stats,
@@ -78,6 +85,36 @@ TEST(DdsAbuse, AStoppedMonitorAndAReaderThatNeverTakesHoldNothingUp) {
                    dds::topic_name(t)));
     dds_delete_qos(q);
   }
+  return stuck_readers;
+}
+
+// The stuck readers were there all along (matched), holding at most their 4 samples.
+void expect_stuck_readers_held_at_most_four(const std::vector<dds_entity_t>& stuck_readers) {
+  for (const dds_entity_t rd : stuck_readers) {
+    dds_subscription_matched_status_t sm{};
+    dds_get_subscription_matched_status(rd, &sm);
+    EXPECT_GE(sm.total_count, 1U) << "a stuck reader never matched the daemon";
+  }
+  void* held[8] = {};
+  dds_sample_info_t infos[8];
+  const dds_return_t n = dds_read(stuck_readers[1], held, infos, 8, 8);
+  EXPECT_LE(n, 4);
+  std::printf("the stuck trial-status reader holds %d sample(s)\n", static_cast<int>(n));
+  if (n > 0) dds_return_loan(stuck_readers[1], held, n);
+}
+
+}  // namespace
+
+// (b) Readers that stop: akf-ilc-monitor --json stopped (SIGSTOP) for most of the run, and in this
+// process a reliable reader on every topic that never takes and has room for 4 samples (so that
+// it soon refuses more and stops acknowledging: the kind of reader that would make a keep-all
+// writer block). The daemon's trials and loop are as without DDS, it exits by itself as soon,
+// and the monitor, continued, catches up: the last trial's status and Finished.
+TEST(DdsAbuse, AStoppedMonitorAndAReaderThatNeverTakesHoldNothingUp) {
+  constexpr int kDomain = 110;
+  const std::string dir = test::fresh_dir("abuse_stuck");
+  dds::Participant stuck(kDomain, test::loopback_xml());
+  const std::vector<dds_entity_t> stuck_readers = stuck_readers_on(stuck);
   Process mon(test::concat(test::concat({test::kMonitor}, test::dds_args(kDomain)),
                            {"--json", "--until-state", "Finished", "--duration", "60"}),
               dir + "/monitor.out", dir + "/monitor.err");
@@ -117,18 +154,7 @@ TEST(DdsAbuse, AStoppedMonitorAndAReaderThatNeverTakesHoldNothingUp) {
   RecordProperty("lifetime_s_reference", std::to_string(r.lifetime_s));
   EXPECT_LT(d.lifetime_s, r.lifetime_s + 1.0);
 
-  // The stuck readers were there all along (matched), holding at most their 4 samples.
-  for (const dds_entity_t rd : stuck_readers) {
-    dds_subscription_matched_status_t sm{};
-    dds_get_subscription_matched_status(rd, &sm);
-    EXPECT_GE(sm.total_count, 1U) << "a stuck reader never matched the daemon";
-  }
-  void* held[8] = {};
-  dds_sample_info_t infos[8];
-  const dds_return_t n = dds_read(stuck_readers[1], held, infos, 8, 8);
-  EXPECT_LE(n, 4);
-  std::printf("the stuck trial-status reader holds %d sample(s)\n", static_cast<int>(n));
-  if (n > 0) dds_return_loan(stuck_readers[1], held, n);
+  expect_stuck_readers_held_at_most_four(stuck_readers);
 
   // The monitor, continued, caught up and ended at Finished.
   const auto mst = mon.wait(15.0);
@@ -146,16 +172,9 @@ TEST(DdsAbuse, AStoppedMonitorAndAReaderThatNeverTakesHoldNothingUp) {
               2 * kTrials);
   // Which trials missed samples, from the statuses (when the monitor has them all; the
   // reference, without DDS, only says whether it missed any).
-  struct Missed {
-    long trial;
-    long bad;
-  };
-  std::vector<Missed> missed;
-  for (const auto& j : statuses)
-    missed.push_back({j["trial"].get<long>(), j["rejected_samples"].get<long>()});
   expect_same_learning(
       r, d, "stopped and stuck readers",
-      statuses.size() == 2U * kTrials && r.loop->missing == 0 ? first_missed(missed) : -1);
+      statuses.size() == 2U * kTrials && r.loop->missing == 0 ? first_missed_in(statuses) : -1);
   RecordProperty("monitor_statuses", std::to_string(statuses.size()));
   // Its last loop statistics: nothing dropped or failed on the daemon's side.
   const auto loops = test::of_topic(lines, "akfilc/loop_stats");

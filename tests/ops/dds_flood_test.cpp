@@ -70,6 +70,73 @@ struct FloodSent {
   }
 };
 
+/// Command number i of the flood (its kind by i % 12) in `c`, with its machine and request id;
+/// returns the counter of its kind.
+long* flood_command(long i, const std::vector<std::string>& well_formed_ids, FloodSent& s,
+                    akfilc_dds_Command& c, std::string& machine, std::string& rid) {
+  c.kind = akfilc_dds_STOP;
+  long* counter = nullptr;
+  switch (i % 12) {
+    case 0:
+      c.kind = akfilc_dds_RESUME;
+      counter = &s.resume;
+      break;
+    case 1:
+      c.kind = akfilc_dds_START;
+      c.trials = 3;
+      counter = &s.start_running;
+      break;
+    case 2:
+      c.kind = akfilc_dds_RESET_FAULT;
+      counter = &s.reset_fault;
+      break;
+    case 3:
+      rid.clear();
+      counter = &s.empty_id;
+      break;
+    case 4:
+      // 129 characters and more; now and then 64 kB.
+      rid += std::string(i % 120 == 4 ? 65536 : 129 + i % 50, 'L');
+      counter = &s.long_id;
+      break;
+    case 5:
+      rid += "\x01\n";
+      counter = &s.unprintable_id;
+      break;
+    case 6:
+      c.kind = akfilc_dds_START;
+      c.trials = 0;
+      counter = &s.start_zero;
+      break;
+    case 7:
+      c.kind = akfilc_dds_START;
+      c.trials = -5;
+      counter = &s.start_negative;
+      break;
+    case 8:
+      c.kind = akfilc_dds_START;
+      c.trials = 1000000000000LL;
+      counter = &s.start_huge;
+      break;
+    case 9:
+      machine = "gantry-other";
+      counter = &s.other_machine;
+      break;
+    case 10:
+      // Sent before, a dozen commands ago: a duplicate if that one was answered by the
+      // controller, else (it was rate-limited, so not remembered) rate-limited again.
+      c.kind = akfilc_dds_RESUME;
+      rid = well_formed_ids.empty() ? rid : well_formed_ids.back();
+      counter = &s.repeated;
+      break;
+    case 11:
+      test::set_raw_kind(c, 42);
+      counter = &s.unknown_kind;
+      break;
+  }
+  return counter;
+}
+
 /// Writes commands to gantry-sim at `rate` a second until `stop`, cycling through the kinds, from
 /// a writer of its own; `prefix` makes the request ids.
 FloodSent flood(dds_entity_t participant, double rate, const std::atomic<bool>& stop,
@@ -89,66 +156,7 @@ FloodSent flood(dds_entity_t participant, double rate, const std::atomic<bool>& 
   for (long i = 0; !stop.load(); ++i) {
     akfilc_dds_Command c{};
     std::string machine = "gantry-sim", rid = prefix + std::to_string(i);
-    c.kind = akfilc_dds_STOP;
-    long* counter = nullptr;
-    switch (i % 12) {
-      case 0:
-        c.kind = akfilc_dds_RESUME;
-        counter = &s.resume;
-        break;
-      case 1:
-        c.kind = akfilc_dds_START;
-        c.trials = 3;
-        counter = &s.start_running;
-        break;
-      case 2:
-        c.kind = akfilc_dds_RESET_FAULT;
-        counter = &s.reset_fault;
-        break;
-      case 3:
-        rid.clear();
-        counter = &s.empty_id;
-        break;
-      case 4:
-        // 129 characters and more; now and then 64 kB.
-        rid += std::string(i % 120 == 4 ? 65536 : 129 + i % 50, 'L');
-        counter = &s.long_id;
-        break;
-      case 5:
-        rid += "\x01\n";
-        counter = &s.unprintable_id;
-        break;
-      case 6:
-        c.kind = akfilc_dds_START;
-        c.trials = 0;
-        counter = &s.start_zero;
-        break;
-      case 7:
-        c.kind = akfilc_dds_START;
-        c.trials = -5;
-        counter = &s.start_negative;
-        break;
-      case 8:
-        c.kind = akfilc_dds_START;
-        c.trials = 1000000000000LL;
-        counter = &s.start_huge;
-        break;
-      case 9:
-        machine = "gantry-other";
-        counter = &s.other_machine;
-        break;
-      case 10:
-        // Sent before, a dozen commands ago: a duplicate if that one was answered by the
-        // controller, else (it was rate-limited, so not remembered) rate-limited again.
-        c.kind = akfilc_dds_RESUME;
-        rid = well_formed_ids.empty() ? rid : well_formed_ids.back();
-        counter = &s.repeated;
-        break;
-      case 11:
-        test::set_raw_kind(c, 42);
-        counter = &s.unknown_kind;
-        break;
-    }
+    long* counter = flood_command(i, well_formed_ids, s, c, machine, rid);
     c.machine_id = dds::dup(machine);
     c.request_id = dds::dup(rid);
     c.sender = dds::dup("flood\n" + std::to_string(i));
@@ -176,6 +184,122 @@ FloodSent flood(dds_entity_t participant, double rate, const std::atomic<bool>& 
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   dds_delete(w);
   return s;
+}
+
+// The counters account for every command sent, once the DDS thread has caught up.
+bool accounted(const akfilc_dds_ServiceCounters& c, const FloodSent& sent, long op_writes) {
+  return c.ignored == static_cast<std::uint64_t>(sent.other_machine) &&
+         c.rejected_refused + c.rate_limited + c.duplicates + c.accepted ==
+             static_cast<std::uint64_t>(sent.well_formed() + op_writes) &&
+         c.rejected_invalid >= static_cast<std::uint64_t>(sent.malformed_unique() + 1);
+}
+
+// Every command counted once where it belongs: none accepted, the other machine's ignored,
+// the refusals within the rate limit, the empty request ids lost only to their keep-last history.
+void expect_counters_of_the_flood(const akfilc_dds_ServiceCounters& cc, const FloodSent& sent,
+                                  long op_writes) {
+  const akfilc_dds_ServiceCounters* c = &cc;
+  std::printf(
+      "counters: commands %llu = accepted %llu + invalid %llu + refused %llu + rate-limited %llu "
+      "+ duplicates %llu; ignored %llu; samples written %llu, dropped %llu, write errors %llu\n",
+      static_cast<unsigned long long>(c->commands), static_cast<unsigned long long>(c->accepted),
+      static_cast<unsigned long long>(c->rejected_invalid),
+      static_cast<unsigned long long>(c->rejected_refused),
+      static_cast<unsigned long long>(c->rate_limited),
+      static_cast<unsigned long long>(c->duplicates), static_cast<unsigned long long>(c->ignored),
+      static_cast<unsigned long long>(c->samples_written),
+      static_cast<unsigned long long>(c->samples_dropped),
+      static_cast<unsigned long long>(c->write_errors));
+  const long lost_empty =
+      sent.empty_id + sent.malformed_unique() - static_cast<long>(c->rejected_invalid);
+  std::printf(
+      "sent: well formed %ld (+ the operator's %ld), malformed %ld (of them %ld with the "
+      "empty request id, %ld of which replaced in the keep-last history), other "
+      "machine's %ld\n",
+      sent.well_formed(), op_writes, sent.malformed_unique() + sent.empty_id, sent.empty_id,
+      lost_empty, sent.other_machine);
+  ::testing::Test::RecordProperty("rejected_invalid", std::to_string(c->rejected_invalid));
+  ::testing::Test::RecordProperty("rejected_refused", std::to_string(c->rejected_refused));
+  ::testing::Test::RecordProperty("rate_limited", std::to_string(c->rate_limited));
+  ::testing::Test::RecordProperty("duplicates", std::to_string(c->duplicates));
+  ::testing::Test::RecordProperty("ignored", std::to_string(c->ignored));
+  ::testing::Test::RecordProperty("lost_empty_id", std::to_string(lost_empty));
+  EXPECT_TRUE(accounted(*c, sent, op_writes));
+  EXPECT_EQ(c->commands, c->accepted + c->rejected_invalid + c->rejected_refused + c->rate_limited +
+                             c->duplicates);
+  EXPECT_EQ(c->accepted, 0U);
+  EXPECT_EQ(c->ignored, static_cast<std::uint64_t>(sent.other_machine));
+  EXPECT_GE(lost_empty, 0);
+  EXPECT_LT(lost_empty, sent.empty_id);
+  // The flood's writer gets 20 a second to the controller (a burst of 20 to start with), the
+  // operator's one writer its own.
+  EXPECT_LE(c->rejected_refused, static_cast<std::uint64_t>(20.0 * sent.seconds + 2 * 20 + 1 + 2));
+  EXPECT_GT(c->rejected_refused, 0U);
+  EXPECT_GT(c->rate_limited, static_cast<std::uint64_t>(sent.well_formed() / 2));
+  EXPECT_LE(c->duplicates, static_cast<std::uint64_t>(sent.repeated + op_writes - 1));
+  EXPECT_EQ(c->samples_dropped, 0U);
+  EXPECT_EQ(c->write_errors, 0U);
+}
+
+// How often akf-ilc-ctl wrote its command (--verbose says so; 2 if it re-sent it).
+long operator_writes(const std::string& err) {
+  std::smatch m;
+  const std::regex written(R"(written ([0-9]+) time)");
+  return std::regex_search(err, m, written) ? std::stol(m[1].str()) : 1;
+}
+
+// What was sent, and that it was a flood at all on this machine.
+void expect_a_real_flood(const FloodSent& first, const FloodSent& second, const FloodSent& sent,
+                         long trial_at_end, int trials, double op_seconds) {
+  std::printf(
+      "flood: %ld + %ld commands in %.1f + %.1f s (%.0f a second; %ld unknown kinds refused by "
+      "the sender's serialiser, %ld writes failed), until trial %ld of %d; operator's resume "
+      "answered in %.2f s\n",
+      first.total(), second.total(), first.seconds, second.seconds,
+      static_cast<double>(sent.total()) / sent.seconds, sent.unknown_kind, sent.failed,
+      trial_at_end, trials, op_seconds);
+  ::testing::Test::RecordProperty("flood_commands", std::to_string(sent.total()));
+  ::testing::Test::RecordProperty("flood_rate",
+                                  std::to_string(static_cast<double>(sent.total()) / sent.seconds));
+  EXPECT_GT(static_cast<double>(sent.total()) / sent.seconds, 1000.0)
+      << "not much of a flood: the test machine is too slow for it";
+}
+
+struct Resident {
+  long before = 0, flood = 0, gone = 0, second = 0;  ///< kB
+};
+
+// The daemon during the floods: every status published and on time, a few log lines a second,
+// memory bounded, and the first flood's memory used again by the second.
+void expect_the_daemon_held_up(const std::string& log, std::size_t log_before, const Resident& rss,
+                               const FloodSent& first, const FloodSent& second,
+                               const FloodSent& sent, const std::vector<Observer::Status>& flooded,
+                               const std::vector<Observer::Status>& reference, int trials) {
+  const std::size_t log_lines = test::count_of(log, "\n") - log_before;
+  std::printf(
+      "daemon log: %zu lines during and after the floods; resident memory %ld kB before, "
+      "%ld after the first flood, %ld when its writer had gone, %ld after the second; "
+      "status written after the trial's end: max %.1f ms (reference %.1f ms)\n"
+      "trials that missed samples (trial:axis:samples): flooded %s; reference %s\n",
+      log_lines, rss.before, rss.flood, rss.gone, rss.second, max_latency_ms(flooded),
+      max_latency_ms(reference), bad_trials(flooded).c_str(), bad_trials(reference).c_str());
+  ::testing::Test::RecordProperty("log_lines", std::to_string(log_lines));
+  ::testing::Test::RecordProperty("rss_growth_kb", std::to_string(rss.flood - rss.before));
+  ::testing::Test::RecordProperty("rss_growth_second_kb", std::to_string(rss.second - rss.gone));
+  ::testing::Test::RecordProperty("status_latency_max_ms", std::to_string(max_latency_ms(flooded)));
+  // Trials' lines and a few rejections a second with a summary each.
+  EXPECT_LE(log_lines, static_cast<std::size_t>(trials + 10 * (sent.seconds + 2) + 20)) << log;
+  // Resident memory is ASan's under a sanitizer (quarantine, shadow): bounded in the plain build.
+  if (!test::kSanitized) {
+    EXPECT_LT(rss.flood - rss.before, 64 * 1024) << "kB";
+    const double kept_per_command =
+        static_cast<double>(rss.flood - rss.before) / static_cast<double>(first.total());
+    EXPECT_LT(static_cast<double>(rss.second - rss.gone),
+              0.5 * kept_per_command * static_cast<double>(second.total()) + 2048.0)
+        << "kB: the first flood's memory was not used again";
+  }
+  EXPECT_EQ(flooded.size(), 2U * static_cast<std::size_t>(trials));
+  EXPECT_LT(max_latency_ms(flooded), 2000.0);
 }
 
 }  // namespace
@@ -246,80 +370,20 @@ TEST(DdsAbuse, ACommandFloodIsRejectedCountedAndTheRunIsUnchanged) {
   EXPECT_LT(trial_at_end, kFloodTrials - 2) << "the flood ran too long to be sure of the run";
   EXPECT_TRUE(test::exited_with(op, 1)) << test::describe(op);
   EXPECT_NE(op.err.find("rejected resume: not paused"), std::string::npos) << op.err;
-  std::smatch m;
-  const std::regex written(R"(written ([0-9]+) time)");
-  const long op_writes =
-      std::regex_search(op.err, m, written) ? std::stol(m[1].str()) : 1;  // 2 if re-sent
+  const long op_writes = operator_writes(op.err);
+  expect_a_real_flood(first, second, sent, trial_at_end, kFloodTrials, op.seconds);
 
-  std::printf(
-      "flood: %ld + %ld commands in %.1f + %.1f s (%.0f a second; %ld unknown kinds refused by "
-      "the sender's serialiser, %ld writes failed), until trial %ld of %d; operator's resume "
-      "answered in %.2f s\n",
-      first.total(), second.total(), first.seconds, second.seconds,
-      static_cast<double>(sent.total()) / sent.seconds, sent.unknown_kind, sent.failed,
-      trial_at_end, kFloodTrials, op.seconds);
-  RecordProperty("flood_commands", std::to_string(sent.total()));
-  RecordProperty("flood_rate", std::to_string(static_cast<double>(sent.total()) / sent.seconds));
-  EXPECT_GT(static_cast<double>(sent.total()) / sent.seconds, 1000.0)
-      << "not much of a flood: the test machine is too slow for it";
-
-  // The counters account for every command, once the DDS thread has caught up.
-  const auto accounted = [&](const akfilc_dds_ServiceCounters& c) {
-    return c.ignored == static_cast<std::uint64_t>(sent.other_machine) &&
-           c.rejected_refused + c.rate_limited + c.duplicates + c.accepted ==
-               static_cast<std::uint64_t>(sent.well_formed() + op_writes) &&
-           c.rejected_invalid >= static_cast<std::uint64_t>(sent.malformed_unique() + 1);
-  };
   test::wait_until(
       [&] {
         const auto c = obs.service();
-        return c && accounted(*c);
+        return c && accounted(*c, sent, op_writes);
       },
       15.0, 0.05);
   const auto d = dds.finish();
   const auto r = ref.finish();
   const auto c = obs.service();  // the last: written as the daemon stopped
   ASSERT_TRUE(c.has_value());
-  std::printf(
-      "counters: commands %llu = accepted %llu + invalid %llu + refused %llu + rate-limited %llu "
-      "+ duplicates %llu; ignored %llu; samples written %llu, dropped %llu, write errors %llu\n",
-      static_cast<unsigned long long>(c->commands), static_cast<unsigned long long>(c->accepted),
-      static_cast<unsigned long long>(c->rejected_invalid),
-      static_cast<unsigned long long>(c->rejected_refused),
-      static_cast<unsigned long long>(c->rate_limited),
-      static_cast<unsigned long long>(c->duplicates), static_cast<unsigned long long>(c->ignored),
-      static_cast<unsigned long long>(c->samples_written),
-      static_cast<unsigned long long>(c->samples_dropped),
-      static_cast<unsigned long long>(c->write_errors));
-  const long lost_empty =
-      sent.empty_id + sent.malformed_unique() - static_cast<long>(c->rejected_invalid);
-  std::printf(
-      "sent: well formed %ld (+ the operator's %ld), malformed %ld (of them %ld with the "
-      "empty request id, %ld of which replaced in the keep-last history), other "
-      "machine's %ld\n",
-      sent.well_formed(), op_writes, sent.malformed_unique() + sent.empty_id, sent.empty_id,
-      lost_empty, sent.other_machine);
-  RecordProperty("rejected_invalid", std::to_string(c->rejected_invalid));
-  RecordProperty("rejected_refused", std::to_string(c->rejected_refused));
-  RecordProperty("rate_limited", std::to_string(c->rate_limited));
-  RecordProperty("duplicates", std::to_string(c->duplicates));
-  RecordProperty("ignored", std::to_string(c->ignored));
-  RecordProperty("lost_empty_id", std::to_string(lost_empty));
-  EXPECT_TRUE(accounted(*c));
-  EXPECT_EQ(c->commands, c->accepted + c->rejected_invalid + c->rejected_refused + c->rate_limited +
-                             c->duplicates);
-  EXPECT_EQ(c->accepted, 0U);
-  EXPECT_EQ(c->ignored, static_cast<std::uint64_t>(sent.other_machine));
-  EXPECT_GE(lost_empty, 0);
-  EXPECT_LT(lost_empty, sent.empty_id);
-  // The flood's writer gets 20 a second to the controller (a burst of 20 to start with), the
-  // operator's one writer its own.
-  EXPECT_LE(c->rejected_refused, static_cast<std::uint64_t>(20.0 * sent.seconds + 2 * 20 + 1 + 2));
-  EXPECT_GT(c->rejected_refused, 0U);
-  EXPECT_GT(c->rate_limited, static_cast<std::uint64_t>(sent.well_formed() / 2));
-  EXPECT_LE(c->duplicates, static_cast<std::uint64_t>(sent.repeated + op_writes - 1));
-  EXPECT_EQ(c->samples_dropped, 0U);
-  EXPECT_EQ(c->write_errors, 0U);
+  expect_counters_of_the_flood(*c, sent, op_writes);
 
   // The run: complete, as the reference's, its statuses on time, the daemon's memory and log
   // not blown up.
@@ -334,31 +398,6 @@ TEST(DdsAbuse, ACommandFloodIsRejectedCountedAndTheRunIsUnchanged) {
                                         : std::min(missed, missed_ref));
   EXPECT_EQ(test::count_of(d.log, "command resume from 'operator'"), 1U) << d.log;
   EXPECT_EQ(d.log.find("): accepted"), std::string::npos) << d.log;
-  const std::size_t log_lines = test::count_of(d.log, "\n") - log_before;
-  std::printf(
-      "daemon log: %zu lines during and after the floods; resident memory %ld kB before, "
-      "%ld after the first flood, %ld when its writer had gone, %ld after the second; "
-      "status written after the trial's end: max %.1f ms (reference %.1f ms)\n"
-      "trials that missed samples (trial:axis:samples): flooded %s; reference %s\n",
-      log_lines, rss_before, rss_flood, rss_gone, rss_second, max_latency_ms(obs.statuses()),
-      max_latency_ms(ref_obs.statuses()), bad_trials(obs.statuses()).c_str(),
-      bad_trials(ref_obs.statuses()).c_str());
-  RecordProperty("log_lines", std::to_string(log_lines));
-  RecordProperty("rss_growth_kb", std::to_string(rss_flood - rss_before));
-  RecordProperty("rss_growth_second_kb", std::to_string(rss_second - rss_gone));
-  RecordProperty("status_latency_max_ms", std::to_string(max_latency_ms(obs.statuses())));
-  // Trials' lines and a few rejections a second with a summary each.
-  EXPECT_LE(log_lines, static_cast<std::size_t>(kFloodTrials + 10 * (sent.seconds + 2) + 20))
-      << d.log;
-  // Resident memory is ASan's under a sanitizer (quarantine, shadow): bounded in the plain build.
-  if (!test::kSanitized) {
-    EXPECT_LT(rss_flood - rss_before, 64 * 1024) << "kB";
-    const double kept_per_command =
-        static_cast<double>(rss_flood - rss_before) / static_cast<double>(first.total());
-    EXPECT_LT(static_cast<double>(rss_second - rss_gone),
-              0.5 * kept_per_command * static_cast<double>(second.total()) + 2048.0)
-        << "kB: the first flood's memory was not used again";
-  }
-  EXPECT_EQ(obs.statuses().size(), 2U * kFloodTrials);
-  EXPECT_LT(max_latency_ms(obs.statuses()), 2000.0);
+  expect_the_daemon_held_up(d.log, log_before, {rss_before, rss_flood, rss_gone, rss_second}, first,
+                            second, sent, obs.statuses(), ref_obs.statuses(), kFloodTrials);
 }

@@ -59,30 +59,23 @@ TEST(OpsCtl, StopIsAcceptedAndTheDaemonExitsZeroWithTheDrivesDisabled) {
   EXPECT_TRUE(replies[0]["accepted"].get<bool>());
 }
 
-// (d) pause holds at home after the trial in progress and runs nothing until resume; reset of
-// learning at home starts again from trial 0 with the first trial's error; start N runs N more
-// after the run is finished. (e) A command that does not fit the state is rejected with why.
-TEST(OpsCtl, PauseResumeResetLearningAndStartDoWhatTheySayAndMisfitsAreRejected) {
-  constexpr int kDomain = 104;
-  const std::string dir = test::fresh_dir("ops_pause");
-  Process d({test::kDaemon, test::ops_config(dir, kDomain, 0)}, dir + "/daemon.out",
-            dir + "/daemon.err");
-  ASSERT_TRUE(trial_logged(d, 0));
-  const auto first_run = test::trial_lines(d.err());
+namespace {
 
-  // (e) While trials run (until stopped): start is refused, and so is resume (nothing paused).
-  auto r = ctl(kDomain, dir, "start_running", {"start", "3"});
+// (e) and pause: while trials run, start and resume are refused; a pause holds at home after
+// the trial in progress and nothing runs until resume. The trial it was held after: at_pause.
+void pause_and_resume(Process& d, int domain, const std::string& dir, long& at_pause) {
+  auto r = ctl(domain, dir, "start_running", {"start", "3"});
   ASSERT_TRUE(test::exited_with(r, 1)) << test::describe(r);
   EXPECT_NE(r.err.find("rejected start 3: a run is in progress"), std::string::npos) << r.err;
-  r = ctl(kDomain, dir, "resume_running", {"resume"});
+  r = ctl(domain, dir, "resume_running", {"resume"});
   ASSERT_TRUE(test::exited_with(r, 1)) << test::describe(r);
   EXPECT_NE(r.err.find("rejected resume: not paused"), std::string::npos) << r.err;
 
   // pause: the trial in progress completes, then the daemon holds at home before the next.
-  r = ctl(kDomain, dir, "pause", {"pause"});
+  r = ctl(domain, dir, "pause", {"pause"});
   ASSERT_TRUE(test::exited_with(r, 0)) << test::describe(r);
   // Held before trial P: P - 1 is the last to run.
-  const long at_pause = paused_after(d, 1);
+  at_pause = paused_after(d, 1);
   ASSERT_GE(at_pause, 0) << d.err();
   std::smatch m;
   if (std::regex_search(r.out, m, std::regex("pause accepted: pausing after trial ([0-9]+)"))) {
@@ -94,34 +87,42 @@ TEST(OpsCtl, PauseResumeResetLearningAndStartDoWhatTheySayAndMisfitsAreRejected)
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));  // about five trials' time
   EXPECT_EQ(test::last_trial(d.err()), at_pause) << "a trial ran while paused:\n" << d.err();
-  r = ctl(kDomain, dir, "pause_again", {"pause"});
+  r = ctl(domain, dir, "pause_again", {"pause"});
   ASSERT_TRUE(test::exited_with(r, 0)) << test::describe(r);
   EXPECT_NE(r.out.find("already paused (state Paused)"), std::string::npos) << r.out;
 
   // resume: trials continue from the next one.
-  r = ctl(kDomain, dir, "resume", {"resume"});
+  r = ctl(domain, dir, "resume", {"resume"});
   ASSERT_TRUE(test::exited_with(r, 0)) << test::describe(r);
   EXPECT_NE(r.out.find("resume accepted: resuming"), std::string::npos) << r.out;
   ASSERT_TRUE(trial_logged(d, at_pause + 1));
+}
 
-  // reset of learning is refused during a trial, accepted at home.
-  r = ctl(kDomain, dir, "reset_running", {"reset-learning"});
+// Reset of learning: refused during a trial, accepted at home; nothing runs then without a
+// start. lines_before_reset: the trial lines logged before it.
+void reset_learning_at_home(Process& d, int domain, const std::string& dir,
+                            std::size_t& lines_before_reset) {
+  auto r = ctl(domain, dir, "reset_running", {"reset-learning"});
   ASSERT_TRUE(test::exited_with(r, 1)) << test::describe(r);
   EXPECT_NE(r.err.find("only at home"), std::string::npos) << r.err;
-  r = ctl(kDomain, dir, "pause2", {"pause"});
+  r = ctl(domain, dir, "pause2", {"pause"});
   ASSERT_TRUE(test::exited_with(r, 0)) << test::describe(r);
   ASSERT_GE(paused_after(d, 2), 0) << d.err();
-  const std::size_t lines_before_reset = test::trial_lines(d.err()).size();
-  r = ctl(kDomain, dir, "reset", {"reset-learning"});
+  lines_before_reset = test::trial_lines(d.err()).size();
+  r = ctl(domain, dir, "reset", {"reset-learning"});
   ASSERT_TRUE(test::exited_with(r, 0)) << test::describe(r);
   ASSERT_TRUE(log_has(d, "learning reset: nominal models, trial 0"));
   ASSERT_TRUE(log_has(d, "state Idle (trial 0)"));
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_EQ(test::trial_lines(d.err()).size(), lines_before_reset) << "ran without a start";
+}
 
-  // start 2: trials 0 and 1 again, trial 0's error as in the first run (the nominal model and no
-  // input again), then Finished; start 2 once more runs trials 2 and 3.
-  r = ctl(kDomain, dir, "start2", {"start", "2"});
+// start 2: trials 0 and 1 again, trial 0's error as in the first run (the nominal model and no
+// input again), then Finished; start 2 once more runs trials 2 and 3.
+void start_twice_after_the_reset(Process& d, int domain, const std::string& dir,
+                                 const std::vector<test::TrialLine>& first_run,
+                                 std::size_t lines_before_reset) {
+  auto r = ctl(domain, dir, "start2", {"start", "2"});
   ASSERT_TRUE(test::exited_with(r, 0)) << test::describe(r);
   EXPECT_NE(r.out.find("start 2 accepted: starting 2 trial(s) (state Idle)"), std::string::npos)
       << r.out;
@@ -139,9 +140,9 @@ TEST(OpsCtl, PauseResumeResetLearningAndStartDoWhatTheySayAndMisfitsAreRejected)
     EXPECT_NEAR(again, first_run[0].mae[j], 0.2 * first_run[0].mae[j]) << "axis " << j;
     EXPECT_GT(again, 10.0 * lines[lines_before_reset - 1].mae[j]) << "axis " << j;
   }
-  r = ctl(kDomain, dir, "resume_finished", {"resume"});
+  r = ctl(domain, dir, "resume_finished", {"resume"});
   EXPECT_TRUE(test::exited_with(r, 1)) << test::describe(r);
-  r = ctl(kDomain, dir, "start2b", {"start", "2"});
+  r = ctl(domain, dir, "start2b", {"start", "2"});
   ASSERT_TRUE(test::exited_with(r, 0)) << test::describe(r);
   ASSERT_TRUE(log_has(d, "state Finished", 30.0, 2));
   ASSERT_TRUE(lines_logged(d, lines_before_reset + 4));
@@ -149,7 +150,27 @@ TEST(OpsCtl, PauseResumeResetLearningAndStartDoWhatTheySayAndMisfitsAreRejected)
   lines = test::trial_lines(d.err());
   ASSERT_EQ(lines.size(), lines_before_reset + 4) << d.err();
   EXPECT_EQ(lines.back().trial, 3);
-  r = ctl(kDomain, dir, "stop", {"stop"});
+}
+
+}  // namespace
+
+// (d) pause holds at home after the trial in progress and runs nothing until resume; reset of
+// learning at home starts again from trial 0 with the first trial's error; start N runs N more
+// after the run is finished. (e) A command that does not fit the state is rejected with why.
+TEST(OpsCtl, PauseResumeResetLearningAndStartDoWhatTheySayAndMisfitsAreRejected) {
+  constexpr int kDomain = 104;
+  const std::string dir = test::fresh_dir("ops_pause");
+  Process d({test::kDaemon, test::ops_config(dir, kDomain, 0)}, dir + "/daemon.out",
+            dir + "/daemon.err");
+  ASSERT_TRUE(trial_logged(d, 0));
+  const auto first_run = test::trial_lines(d.err());
+  long at_pause = -1;
+  ASSERT_NO_FATAL_FAILURE(pause_and_resume(d, kDomain, dir, at_pause));
+  std::size_t lines_before_reset = 0;
+  ASSERT_NO_FATAL_FAILURE(reset_learning_at_home(d, kDomain, dir, lines_before_reset));
+  ASSERT_NO_FATAL_FAILURE(
+      start_twice_after_the_reset(d, kDomain, dir, first_run, lines_before_reset));
+  const auto r = ctl(kDomain, dir, "stop", {"stop"});
   ASSERT_TRUE(test::exited_with(r, 0)) << test::describe(r);
   const auto st = d.wait(10.0);
   EXPECT_TRUE(st.exited && st.code == 0) << test::describe(st) << "\n" << d.err();

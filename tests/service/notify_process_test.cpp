@@ -33,6 +33,55 @@ std::string dump(const std::vector<test::NotifySocket::Message>& ms) {
   return s;
 }
 
+// The pings between READY and STOPPING: every 100 ms at the least (half of WatchdogSec), and
+// the main thread wakes every 100 ms, so 100-200 ms apart; counted loosely, as this machine's
+// timing is noisy. A gap near WatchdogSec would get a real daemon killed; 1 s is the bound
+// here so that a busy machine does not fail the test.
+void expect_pings_while_running(const std::vector<test::NotifySocket::Message>& all,
+                                std::size_t ready_at, std::size_t stopping_at,
+                                const std::string& trace) {
+  std::vector<test::NotifySocket::Clock::time_point> pings;
+  for (std::size_t i = ready_at; i < stopping_at; ++i) {
+    if (all[i].text == "WATCHDOG=1") pings.push_back(all[i].at);
+  }
+  const double running_s = test::seconds(all[stopping_at].at - all[ready_at].at);
+  ::testing::Test::RecordProperty("pings", std::to_string(pings.size()));
+  ::testing::Test::RecordProperty("ready_to_stopping_ms",
+                                  std::to_string(static_cast<int>(running_s * 1e3)));
+  ASSERT_GT(running_s, 5.0) << "3 trials of 2 s each ran in " << running_s << " s\n" << trace;
+  EXPECT_GE(static_cast<double>(pings.size()), running_s / 0.4) << trace;
+  EXPECT_LE(static_cast<double>(pings.size()), running_s / 0.1 + 2) << trace;
+  double max_gap = test::seconds(pings.empty() ? 0s : pings.front() - all[ready_at].at);
+  for (std::size_t i = 1; i < pings.size(); ++i)
+    max_gap = std::max(max_gap, test::seconds(pings[i] - pings[i - 1]));
+  EXPECT_LT(max_gap, 1.0) << trace;
+}
+
+// STATUS per trial, with the MAE the log line prints (the log has 3 digits, the status 2).
+void expect_a_status_per_trial(const test::NotifySocket& sock, const std::string& log,
+                               const std::string& trace) {
+  static const std::regex status_re(
+      R"(^STATUS=trial ([0-9]+): MAE X ([-+.0-9e]+) Y ([-+.0-9e]+)$)");
+  const auto lines = test::trial_lines(log);
+  ASSERT_EQ(lines.size(), 3U) << log;
+  std::vector<long> status_trials;
+  for (const auto& m : sock.matching("STATUS=trial ")) {
+    std::smatch g;
+    ASSERT_TRUE(std::regex_match(m.text, g, status_re)) << m.text;
+    const long trial = std::stol(g[1].str());
+    status_trials.push_back(trial);
+    ASSERT_GE(trial, 0);
+    ASSERT_LT(trial, 3);
+    const auto& line = lines[static_cast<std::size_t>(trial)];
+    ASSERT_EQ(line.mae.size(), 2U);
+    for (std::size_t j = 0; j < 2; ++j) {
+      const double v = std::stod(g[2 + static_cast<int>(j)].str());
+      EXPECT_NEAR(v, line.mae[j], 0.06 * line.mae[j]) << m.text << " vs the log";
+    }
+  }
+  EXPECT_EQ(status_trials, (std::vector<long>{0, 1, 2})) << trace;
+}
+
 }  // namespace
 
 TEST(ServiceProcess, ReadyStatusWatchdogAndStoppingFromTheRealDaemon) {
@@ -81,46 +130,8 @@ TEST(ServiceProcess, ReadyStatusWatchdogAndStoppingFromTheRealDaemon) {
   for (std::size_t i = stopping_at + 1; i < all.size(); ++i)
     EXPECT_EQ(all[i].text.rfind("STATUS=", 0), 0U) << "after STOPPING: " << all[i].text;
 
-  // The pings between READY and STOPPING: every 100 ms at the least (half of WatchdogSec), and
-  // the main thread wakes every 100 ms, so 100-200 ms apart; counted loosely, as this machine's
-  // timing is noisy. A gap near WatchdogSec would get a real daemon killed; 1 s is the bound
-  // here so that a busy machine does not fail the test.
-  std::vector<test::NotifySocket::Clock::time_point> pings;
-  for (std::size_t i = ready_at; i < stopping_at; ++i) {
-    if (all[i].text == "WATCHDOG=1") pings.push_back(all[i].at);
-  }
-  const double running_s = test::seconds(all[stopping_at].at - all[ready_at].at);
-  RecordProperty("pings", std::to_string(pings.size()));
-  RecordProperty("ready_to_stopping_ms", std::to_string(static_cast<int>(running_s * 1e3)));
-  ASSERT_GT(running_s, 5.0) << "3 trials of 2 s each ran in " << running_s << " s\n" << trace;
-  EXPECT_GE(static_cast<double>(pings.size()), running_s / 0.4) << trace;
-  EXPECT_LE(static_cast<double>(pings.size()), running_s / 0.1 + 2) << trace;
-  double max_gap = test::seconds(pings.empty() ? 0s : pings.front() - all[ready_at].at);
-  for (std::size_t i = 1; i < pings.size(); ++i)
-    max_gap = std::max(max_gap, test::seconds(pings[i] - pings[i - 1]));
-  EXPECT_LT(max_gap, 1.0) << trace;
-
-  // STATUS per trial, with the MAE the log line prints (the log has 3 digits, the status 2).
-  static const std::regex status_re(
-      R"(^STATUS=trial ([0-9]+): MAE X ([-+.0-9e]+) Y ([-+.0-9e]+)$)");
-  const auto lines = test::trial_lines(log);
-  ASSERT_EQ(lines.size(), 3U) << log;
-  std::vector<long> status_trials;
-  for (const auto& m : sock.matching("STATUS=trial ")) {
-    std::smatch g;
-    ASSERT_TRUE(std::regex_match(m.text, g, status_re)) << m.text;
-    const long trial = std::stol(g[1].str());
-    status_trials.push_back(trial);
-    ASSERT_GE(trial, 0);
-    ASSERT_LT(trial, 3);
-    const auto& line = lines[static_cast<std::size_t>(trial)];
-    ASSERT_EQ(line.mae.size(), 2U);
-    for (std::size_t j = 0; j < 2; ++j) {
-      const double v = std::stod(g[2 + static_cast<int>(j)].str());
-      EXPECT_NEAR(v, line.mae[j], 0.06 * line.mae[j]) << m.text << " vs the log";
-    }
-  }
-  EXPECT_EQ(status_trials, (std::vector<long>{0, 1, 2})) << trace;
+  expect_pings_while_running(all, ready_at, stopping_at, trace);
+  expect_a_status_per_trial(sock, log, trace);
   EXPECT_FALSE(sock.matching("STATUS=bringing the drives up").empty()) << trace;
   EXPECT_FALSE(sock.matching("STATUS=finished").empty()) << trace;
 }

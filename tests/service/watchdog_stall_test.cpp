@@ -40,6 +40,46 @@ Clock::time_point at(const std::atomic<Clock::rep>& t) {
   return Clock::time_point(Clock::duration(t.load()));
 }
 
+// The stall is real: the loop's counter did not move inside it (50 ms margins either side).
+void expect_the_loop_stood_still(
+    const std::vector<std::pair<Clock::time_point, std::uint64_t>>& counter,
+    Clock::time_point stall_from, Clock::time_point stall_to) {
+  std::uint64_t inside_min = UINT64_MAX, inside_max = 0;
+  for (const auto& [t, c] : counter) {
+    if (t > stall_from + 50ms && t < stall_to - 50ms) {
+      inside_min = std::min(inside_min, c);
+      inside_max = std::max(inside_max, c);
+    }
+  }
+  ASSERT_NE(inside_min, UINT64_MAX);
+  EXPECT_EQ(inside_min, inside_max) << "the loop ran during the stall";
+}
+
+struct Pings {
+  int before = 0, during = 0, late_in_stall = 0, after = 0;
+  Clock::time_point first_after{};
+};
+
+// The pings before, during and after the stall.
+Pings pings_around(const std::vector<test::NotifySocket::Message>& pings,
+                   Clock::time_point stall_from, Clock::time_point stall_to) {
+  Pings n;
+  for (const auto& p : pings) {
+    if (p.at <= stall_from) {
+      ++n.before;
+    } else if (p.at < stall_to) {
+      ++n.during;
+      // One ping may still come for the cycles between the previous ping and the stall, and
+      // it is due at most half an interval (100 ms) after the previous one; 100 ms more for the
+      // poll period and the delivery to the reader thread on a busy machine.
+      if (p.at > stall_from + 200ms) ++n.late_in_stall;
+    } else {
+      if (n.after++ == 0) n.first_after = p.at;
+    }
+  }
+  return n;
+}
+
 }  // namespace
 
 TEST(ServiceWatchdog, AStalledLoopGetsNoPingsAndThePingsResumeAfterIt) {
@@ -88,33 +128,10 @@ TEST(ServiceWatchdog, AStalledLoopGetsNoPingsAndThePingsResumeAfterIt) {
   const auto stall_to = at(g_stall_to);
   ASSERT_GE(stall_to - stall_from, kStall);
 
-  // The stall is real: the loop's counter did not move inside it (50 ms margins either side).
-  std::uint64_t inside_min = UINT64_MAX, inside_max = 0;
-  for (const auto& [t, c] : counter) {
-    if (t > stall_from + 50ms && t < stall_to - 50ms) {
-      inside_min = std::min(inside_min, c);
-      inside_max = std::max(inside_max, c);
-    }
-  }
-  ASSERT_NE(inside_min, UINT64_MAX);
-  EXPECT_EQ(inside_min, inside_max) << "the loop ran during the stall";
+  expect_the_loop_stood_still(counter, stall_from, stall_to);
 
-  const auto pings = sock.matching("WATCHDOG=1");
-  int before = 0, during = 0, late_in_stall = 0, after = 0;
-  Clock::time_point first_after{};
-  for (const auto& p : pings) {
-    if (p.at <= stall_from) {
-      ++before;
-    } else if (p.at < stall_to) {
-      ++during;
-      // One ping may still come for the cycles between the previous ping and the stall, and
-      // it is due at most half an interval (100 ms) after the previous one; 100 ms more for the
-      // poll period and the delivery to the reader thread on a busy machine.
-      if (p.at > stall_from + 200ms) ++late_in_stall;
-    } else {
-      if (after++ == 0) first_after = p.at;
-    }
-  }
+  const auto [before, during, late_in_stall, after, first_after] =
+      pings_around(sock.matching("WATCHDOG=1"), stall_from, stall_to);
   RecordProperty(
       "pings_before_during_after",
       std::to_string(before) + "/" + std::to_string(during) + "/" + std::to_string(after));

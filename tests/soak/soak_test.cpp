@@ -48,6 +48,46 @@ void disarm() {
   test::disarm_this_thread();
 }
 
+// The service's loop (100 Hz, SCHED_FIFO 80, mlockall) until stopped, on CPU 0.
+daemon::DaemonConfig soak_config(const std::string& dir) {
+  auto cfg = test::fast_config(dir + "/state", 0);  // until stopped
+  cfg.trial.period = 0.01;                          // 100 Hz, as the service
+  cfg.realtime.priority = 80;
+  cfg.realtime.lock_memory = true;
+  // The paper's plants without their gain wear: it leaves the X axis no gain at trial 100 (3.3
+  // minutes at 100 Hz), where a real tool is changed and the run ends in a divergence fault, as
+  // it should (the 10-minute soak found it). The pole variation and the sensor drift stay.
+  for (auto& a : cfg.bus.simulation.axes) a.plant.variation.wear = 0.0;
+  // The loop and its floor, cyclictest, on the same CPU at the same time, so that both see the
+  // same host and kernel (a shared VM's stalls come and go and differ between its CPUs). The two
+  // wake at independent phases of the period: one delays the other only if they wake within the
+  // other's few microseconds of work.
+  cfg.realtime.cpu = 0;
+  return cfg;
+}
+
+bool ran_fifo(const std::vector<daemon::Event>& events) {
+  return std::any_of(events.begin(), events.end(), [](const daemon::Event& e) {
+    return e.type == daemon::Event::Type::realtime && e.rt.fifo;
+  });
+}
+
+// Every trial accounted for: reported in order, learned, and the state on disk at the next.
+void expect_every_trial_learned_and_saved(const std::vector<daemon::TrialReport>& reports,
+                                          const daemon::DaemonConfig& cfg, double seconds,
+                                          std::uint64_t lost) {
+  const auto expected = static_cast<std::size_t>(seconds / (201 * cfg.trial.period) * 0.8);
+  ASSERT_GE(reports.size(), expected) << "trials of about 2 s each";
+  for (std::size_t i = 0; i < reports.size(); ++i) {
+    EXPECT_EQ(reports[i].trial, static_cast<std::int64_t>(i));
+    EXPECT_TRUE(reports[i].learned) << "trial " << i << ": " << reports[i].bad_samples << " bad";
+  }
+  EXPECT_EQ(lost, 0U) << "samples missing, rejected or not taken by the drives";
+  const auto saved = persistence::load_state(cfg.state_dir, daemon::learning_hash(cfg));
+  ASSERT_EQ(saved.status, persistence::LoadStatus::loaded) << saved.message;
+  EXPECT_EQ(saved.state.next_trial, static_cast<std::int64_t>(reports.size()));
+}
+
 }  // namespace
 
 TEST(Soak, HundredHertzForAShiftMemoryFlatNoAllocationEveryTrialLatencyNearCyclictest) {
@@ -61,24 +101,8 @@ TEST(Soak, HundredHertzForAShiftMemoryFlatNoAllocationEveryTrialLatencyNearCycli
   const double seconds = soak_seconds();
   const std::string dir = test::fresh_dir("soak");
   std::filesystem::create_directories(dir);
-  auto cfg = test::fast_config(dir + "/state", 0);  // until stopped
-  cfg.trial.period = 0.01;                          // 100 Hz, as the service
-  cfg.realtime.priority = 80;
-  cfg.realtime.lock_memory = true;
-  // The paper's plants without their gain wear: it leaves the X axis no gain at trial 100 (3.3
-  // minutes at 100 Hz), where a real tool is changed and the run ends in a divergence fault, as
-  // it should (the 10-minute soak found it). The pole variation and the sensor drift stay.
-  for (auto& a : cfg.bus.simulation.axes) a.plant.variation.wear = 0.0;
+  const auto cfg = soak_config(dir);
   ASSERT_EQ(daemon::simulated_gain_lifetime(cfg).trial, -1);
-
-  // The floor: cyclictest at the same period and priority, at the same time and on the same CPU
-  // as the loop (both pinned to CPU 0), so that both see the same host and the same kernel: a
-  // shared VM's stalls come and go and differ between its CPUs (measured before the run, a quiet
-  // 30 s floor of 108 us once faced a loop p99 of 1010 us in CI; beside the loop on CPU 1,
-  // cyclictest's p99 was 256 us against the loop's 739 us). The two wake at independent phases
-  // of the 10 ms period: one delays the other only if they wake within the other's few
-  // microseconds of work.
-  cfg.realtime.cpu = 0;
   test::Cyclic floor;
   std::jthread floor_thread(  // joined on every way out, an ASSERT's too
       [&] {
@@ -107,9 +131,7 @@ TEST(Soak, HundredHertzForAShiftMemoryFlatNoAllocationEveryTrialLatencyNearCycli
   if (floor_thread.joinable()) floor_thread.join();
   ASSERT_TRUE(floor.ok) << floor.why;
 
-  const bool fifo = std::any_of(h.events().begin(), h.events().end(), [](const daemon::Event& e) {
-    return e.type == daemon::Event::Type::realtime && e.rt.fifo;
-  });
+  const bool fifo = ran_fifo(h.events());
   std::printf(
       "soak %.0f s: %zu trials, RSS after trial 1 %ld KiB, max %ld KiB; loop p50 %.0f p99 %.0f "
       "max %.0f us, overruns %llu, missing %llu; cyclictest p99 %.0f max %.0f us; loop "
@@ -124,17 +146,9 @@ TEST(Soak, HundredHertzForAShiftMemoryFlatNoAllocationEveryTrialLatencyNearCycli
   RecordProperty("cyclictest_p99_us", std::to_string(floor.p99_us));
   RecordProperty("rss_growth_kib", std::to_string(rss_max - rss_after_first));
 
-  // Every trial accounted for: reported in order, learned, and the state on disk at the next.
-  const auto expected = static_cast<std::size_t>(seconds / (201 * cfg.trial.period) * 0.8);
-  ASSERT_GE(reports.size(), expected) << "trials of about 2 s each";
-  for (std::size_t i = 0; i < reports.size(); ++i) {
-    EXPECT_EQ(reports[i].trial, static_cast<std::int64_t>(i));
-    EXPECT_TRUE(reports[i].learned) << "trial " << i << ": " << reports[i].bad_samples << " bad";
-  }
-  EXPECT_EQ(st.missing_feedback.load() + st.rejected_samples.load() + h.lockstep_timeouts(), 0U);
-  const auto saved = persistence::load_state(cfg.state_dir, daemon::learning_hash(cfg));
-  ASSERT_EQ(saved.status, persistence::LoadStatus::loaded) << saved.message;
-  EXPECT_EQ(saved.state.next_trial, static_cast<std::int64_t>(reports.size()));
+  expect_every_trial_learned_and_saved(
+      reports, cfg, seconds,
+      st.missing_feedback.load() + st.rejected_samples.load() + h.lockstep_timeouts());
   // The loop: nothing allocated or locked in any trial.
   EXPECT_EQ(test::thread_allocations(), 0U);
   EXPECT_EQ(test::thread_mutex_locks(), 0U);
