@@ -191,10 +191,11 @@ void expect_convergence_as_offline(const std::vector<test::TrialLine>& lines, in
 // A monitor started late gets the state and every axis's last status at once (the daemon is
 // paused at home, so that what it receives can only be the durable history).
 void expect_a_late_monitor_gets_the_picture(const std::vector<std::string>& command,
-                                            const std::string& dir, const std::string& log) {
+                                            const std::string& dir, Process& d) {
   Process late(command, dir + "/late.json", dir + "/late.err");
   const auto late_st = late.wait(40.0);
   EXPECT_TRUE(late_st.exited && late_st.code == 0) << test::describe(late_st) << late.err();
+  const std::string log = d.err();  // read now: the last trial's line follows its state
   // Still paused: the log has caught up with the last trial, and no other can have ended.
   const long last_trial = static_cast<long>(test::trial_lines(log).size()) - 1;
   bool paused = false, x = false, y = false;
@@ -207,6 +208,14 @@ void expect_a_late_monitor_gets_the_picture(const std::vector<std::string>& comm
   EXPECT_TRUE(paused && x && y) << "late monitor: state Paused " << paused << ", trial "
                                 << last_trial << " X " << x << " Y " << y << "\n"
                                 << late.out();
+}
+
+// The learned state on disk, at `next_trial`.
+void expect_state_saved_at(const std::string& state, const std::string& cfg, long next_trial) {
+  const auto loaded =
+      persistence::load_state(state, daemon::learning_hash(daemon::load_daemon_config(cfg)));
+  ASSERT_EQ(loaded.status, persistence::LoadStatus::loaded) << loaded.message;
+  EXPECT_EQ(loaded.state.next_trial, next_trial);
 }
 
 // config/vcan.yaml with this test's state, trials, DDS domain and timing.
@@ -243,11 +252,11 @@ std::vector<std::string> tool(const char* path, const std::vector<std::string>& 
 // injected: a sample is missing only when a VM stall kept its reply past its tick, and the daemon
 // counted that reply late when it came (a late y(N) excepted, no SYNC following it). A trial is
 // (rightly) not learned from only with more than 5 % of its samples bad (more than 10 of 201 on
-// an axis): what the run measured, not a fixed number of trials, is the allowance. Returns the
-// trials not learned from.
-int expect_every_trial_and_its_counts(const std::vector<test::TrialLine>& lines,
-                                      const std::string& log) {
-  int not_learned = 0;
+// an axis): what the run measured, not a fixed number of trials, is the allowance. not_learned:
+// the trials not learned from.
+void expect_every_trial_and_its_counts(const std::vector<test::TrialLine>& lines,
+                                       const std::string& log, int& not_learned) {
+  not_learned = 0;
   for (int i = 0; i < kTrials; ++i) {
     EXPECT_EQ(lines[static_cast<std::size_t>(i)].trial, i);
     if (!lines[static_cast<std::size_t>(i)].learned) ++not_learned;
@@ -255,13 +264,12 @@ int expect_every_trial_and_its_counts(const std::vector<test::TrialLine>& lines,
   const long missing = summary_count(log, "missing feedback");
   const long rejected = summary_count(log, "rejected samples");
   const long late_replies = summary_count(log, "late replies");
-  EXPECT_TRUE(missing >= 0 && rejected >= 0 && late_replies >= 0) << log;
+  ASSERT_TRUE(missing >= 0 && rejected >= 0 && late_replies >= 0) << log;
   std::printf("%d trials not learned; missing %ld, rejected %ld, late replies %ld\n", not_learned,
               missing, rejected, late_replies);
   // (A late y(N) is not counted late, no SYNC following it: one per axis and trial more.)
   EXPECT_LE(missing, late_replies + 2L * kTrials) << "samples missing, not late: lost";
   EXPECT_GE(missing + rejected, 11L * not_learned) << "a trial not learned from without cause";
-  return not_learned;
 }
 
 }  // namespace
@@ -306,7 +314,7 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
       test::wait_until([&] { return d.err().find("state Paused") != std::string::npos; }, 60.0))
       << d.err();
   expect_a_late_monitor_gets_the_picture(tool(AKFILC_MONITOR_PATH, {"--json", "--duration", "5"}),
-                                         dir, d.err());
+                                         dir, d);
   ctl_command("resume");
 
   // After the 20 trials the daemon waits at home (when_done: idle) until told to stop.
@@ -334,16 +342,14 @@ TEST(DaemonOverVcan, TwentyTrialsAgainstTheDriveSimProcessConvergeLikeTheOffline
 
   const auto lines = test::trial_lines(log);
   ASSERT_EQ(lines.size(), static_cast<std::size_t>(kTrials)) << log;
-  const int not_learned = expect_every_trial_and_its_counts(lines, log);
+  int not_learned = 0;
+  ASSERT_NO_FATAL_FAILURE(expect_every_trial_and_its_counts(lines, log, not_learned));
+  ASSERT_EQ(lines.back().trial, kTrials - 1);
   ASSERT_EQ(lines.back().mae.size(), 2U) << log;
   expect_convergence_as_offline(lines, not_learned);
   expect_the_monitor_saw_every_status(monitor.out(), lines);
 
-  const auto loaded =
-      persistence::load_state(state, daemon::learning_hash(daemon::load_daemon_config(cfg)));
-  ASSERT_EQ(loaded.status, persistence::LoadStatus::loaded) << loaded.message;
-  EXPECT_EQ(loaded.state.next_trial, kTrials);
-
+  expect_state_saved_at(state, cfg, kTrials);
   expect_the_candump_log_as_documented(dump);
 }
 
