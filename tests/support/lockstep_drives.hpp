@@ -123,8 +123,8 @@ class LockstepBus final : public can::Bus {
       }
       // The count, not the wakeup, is what counts: a wakeup left from an earlier SYNC only
       // makes the loop look again.
-      const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
-      const timespec ts{static_cast<time_t>(ns / 1000000000), static_cast<long>(ns % 1000000000)};
+      const timespec ts =
+          runtime::from_ns(std::chrono::duration_cast<std::chrono::nanoseconds>(left).count());
       pollfd p{drives_.taken_fd(), POLLIN, 0};
       if (::ppoll(&p, 1, &ts, nullptr) > 0) {
         std::uint64_t n = 0;
